@@ -1,0 +1,37 @@
+#pragma once
+// The analysis step (thesis §3.3.2, §5.6-5.8): move the virtual tool toward
+// the target by speed-limit, decollide, speed-limit, keeping every produced
+// setpoint sequence inside the envelope, outside the stencil (swept moves
+// included) and within |Δp| <= v_max T and |Δ²p| <= a_max T² per axis.
+//
+// Validated once at construction (throws std::invalid_argument); step() is
+// noexcept, allocation-free, and on any non-ok status leaves `vt` unchanged.
+
+#include <memory>
+
+#include "telemill/core/profile.hpp"
+#include "telemill/core/stencil.hpp"
+#include "telemill/core/status.hpp"
+#include "telemill/core/virtual_tool.hpp"
+
+namespace telemill {
+
+class VirtualToolModel {
+ public:
+  VirtualToolModel(const MachineProfile& profile, std::shared_ptr<const Stencil> stencil,
+                   ContactModel contact);
+
+  // One analysis period: target_M is the haptic point mapped to machine space.
+  Status step(const MachinePoint& target_M, double period_s, VirtualTool& vt) const noexcept;
+
+  const MachineProfile& profile() const { return profile_; }
+  const Stencil& stencil() const { return *stencil_; }
+  ContactModel contact() const { return contact_; }
+
+ private:
+  MachineProfile profile_;
+  std::shared_ptr<const Stencil> stencil_;
+  ContactModel contact_;
+};
+
+}  // namespace telemill

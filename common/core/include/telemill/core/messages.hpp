@@ -1,0 +1,130 @@
+#pragma once
+// Messages between the operator station and the machine site, as plain value
+// types. The link layer maps them to and from the IDL types; the cores and
+// the tests use only these. Fixed size, no heap: they cross the 1 kHz loops.
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+#include "telemill/core/frames.hpp"
+
+namespace telemill {
+
+// One point of the virtual tool's path, sent once per analysis period.
+struct Setpoint {
+  std::uint32_t machine_id{0};
+  std::uint64_t session_id{0};     // a new stream (station start, re-anchor) gets a new session
+  std::uint64_t sequence{0};       // +1 per analysis period within a session
+  std::int64_t source_time_ns{0};  // operator-station monotonic time of this point (its own clock)
+  std::int64_t period_ns{0};       // analysis period the stream was planned at
+  MachinePoint p_M{};              // tool tip, machine space, mm
+  double spindle_rpm{0.0};
+  bool spindle_on{false};
+  bool coolant_on{false};
+  std::uint32_t limiter_flags{0};  // LimiterFlag bits, for display at the machine side
+};
+
+enum class MachineState : std::uint8_t {
+  disabled,    // drives off
+  needs_home,  // position unknown: after start or after a fault that may have lost steps
+  ready,       // homed, enabled, no stream
+  running,     // executing a setpoint stream
+  hold,        // decelerated to a stop; waiting for a fresh stream or resume
+  fault,       // a fault that needs reset
+  estop,       // step output stopped at once; needs an explicit reset
+};
+
+// Why a state was entered or a setpoint or command was refused.
+enum class Reason : std::uint8_t {
+  none = 0,
+  // setpoint validation
+  non_finite,
+  outside_envelope,
+  over_speed,
+  over_accel,
+  sequence_not_increasing,
+  sequence_gap,
+  wrong_session,
+  wrong_machine,
+  stale,
+  bad_period,
+  not_accepting_motion,
+  jump_at_stream_start,
+  // hold / fault causes
+  stream_starved,   // next setpoint missing at its playout time
+  feed_hold,
+  link_lost,
+  drive_fault,
+  steps_lost,
+  operator_estop,
+  // command handling
+  bad_command,
+  wrong_state,
+  count_  // keep last
+};
+constexpr std::size_t kReasonCount = static_cast<std::size_t>(Reason::count_);
+
+enum class CommandType : std::uint8_t {
+  enable,
+  disable,
+  home,        // zero at the reference position given in p_M (the thesis zeroes at a known reference)
+  spindle,     // on = flag, speed = value (rpm)
+  coolant,     // on = flag
+  feed_hold,
+  resume,
+  reset,
+  estop,
+};
+
+struct Command {
+  std::uint32_t machine_id{0};
+  std::uint64_t command_id{0};
+  CommandType type{CommandType::disable};
+  bool flag{false};
+  double value{0.0};
+  MachinePoint p_M{};
+};
+
+struct CommandAck {
+  std::uint32_t machine_id{0};
+  std::uint64_t command_id{0};
+  bool accepted{false};
+  Reason reason{Reason::none};
+  MachineState state_after{MachineState::disabled};
+};
+
+struct MachineCounters {
+  std::uint64_t received{0};
+  std::uint64_t executed{0};
+  std::uint64_t rejected_total{0};
+  std::array<std::uint64_t, kReasonCount> rejected{};  // by Reason
+  std::uint64_t holds{0};
+  std::uint64_t steps_commanded{0};
+  std::uint64_t steps_taken{0};
+  std::uint64_t steps_lost{0};  // known only to a simulator; a real open-loop drive cannot tell
+};
+
+struct MachineStatus {
+  std::uint32_t machine_id{0};
+  std::int64_t machine_time_ns{0};  // machine-site monotonic clock
+  MachineState state{MachineState::disabled};
+  Reason reason{Reason::none};
+  MachinePoint table_p_M{};  // where the cutter really is relative to the work (simulator: after backlash)
+  MachinePoint motor_p_M{};  // where the motors' step counts put it
+  std::uint64_t session_id{0};
+  std::uint64_t last_sequence{0};
+  std::uint32_t playout_depth{0};
+  double playout_latency_s{0.0};
+  double max_tracking_error_mm{0.0};
+  double spindle_rpm{0.0};
+  bool spindle_on{false};
+  bool coolant_on{false};
+  MachineCounters counters{};
+};
+
+std::string_view to_string(MachineState s);
+std::string_view to_string(Reason r);
+std::string_view to_string(CommandType c);
+
+}  // namespace telemill
