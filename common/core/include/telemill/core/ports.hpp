@@ -31,3 +31,27 @@ class StatusSink {
 };
 
 }  // namespace telemill
+
+namespace telemill {
+
+// What a transport delivers into each half. Called from the transport's own
+// thread(s): implementations hand the message to their loop without locks.
+class MachineInbox {
+ public:
+  virtual ~MachineInbox() = default;
+  // rx_time is the machine site's own clock at receipt.
+  virtual void on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept = 0;
+  virtual void on_command(const Command& cmd, MonoTime rx_time) noexcept = 0;
+  // The operator station's heartbeat/liveliness changed.
+  virtual void on_peer_alive(bool alive, MonoTime at) noexcept = 0;
+};
+
+class StationInbox {
+ public:
+  virtual ~StationInbox() = default;
+  virtual void on_status(const MachineStatus& st, MonoTime rx_time) noexcept = 0;
+  virtual void on_ack(const CommandAck& ack, MonoTime rx_time) noexcept = 0;
+  virtual void on_peer_alive(bool alive, MonoTime at) noexcept = 0;
+};
+
+}  // namespace telemill
