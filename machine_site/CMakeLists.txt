@@ -1,1 +1,45 @@
-# owned by its component; filled in as it lands
+# Machine site: the half that runs beside the mill.
+#   telemill::machine_core  transport-independent core (validator, playout,
+#                           interpolator, hold, backlash compensation, state
+#                           machine, drive interface). No DDS, no TOML.
+#   telemill::machine_sim   the simulated stepper mill backend and its
+#                           drive-file parser.
+#   telemill::machine_app   MachineSiteApp: core + backend + servo loop.
+#   machine_site            the executable.
+
+add_library(telemill_machine_core
+  core/src/backlash.cpp
+  core/src/config.cpp
+  core/src/drive.cpp
+  core/src/machine_core.cpp
+  core/src/playout.cpp
+  core/src/trajectory.cpp
+  core/src/validator.cpp
+)
+add_library(telemill::machine_core ALIAS telemill_machine_core)
+target_include_directories(telemill_machine_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_link_libraries(telemill_machine_core PUBLIC telemill::core PRIVATE telemill::options)
+
+add_library(telemill_machine_sim
+  sim/src/drive_config.cpp
+  sim/src/sim_mill.cpp
+  sim/src/stepper_axis.cpp
+)
+add_library(telemill::machine_sim ALIAS telemill_machine_sim)
+target_include_directories(telemill_machine_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)
+target_link_libraries(telemill_machine_sim PUBLIC telemill::machine_core
+  PRIVATE telemill::options tomlplusplus::tomlplusplus)
+
+add_library(telemill_machine_app
+  app/src/app.cpp
+  app/src/setpoint_csv.cpp
+  app/src/summary.cpp
+)
+add_library(telemill::machine_app ALIAS telemill_machine_app)
+target_include_directories(telemill_machine_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)
+target_link_libraries(telemill_machine_app PUBLIC telemill::machine_core telemill::machine_sim
+  PRIVATE telemill::options Threads::Threads nlohmann_json::nlohmann_json)
+
+add_executable(machine_site main.cpp)
+target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::options
+  CLI11::CLI11 spdlog::spdlog Threads::Threads)

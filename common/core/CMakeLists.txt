@@ -2,6 +2,12 @@ add_library(telemill_core
   src/clock.cpp
   src/mapping.cpp
   src/messages.cpp
+  src/profile.cpp
+  src/speed_limit.cpp
+  src/analytic_stencil.cpp
+  src/scenes.cpp
+  src/analysis.cpp
+  src/coupling.cpp
 )
 add_library(telemill::core ALIAS telemill_core)
 target_include_directories(telemill_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

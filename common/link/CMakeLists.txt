@@ -1,1 +1,19 @@
-# owned by its component; filled in as it lands
+# telemill_link: the DDS edge of both halves (the only code that sees DDS).
+# Wire types come from idl/ (telemill_idl, generated at build time).
+add_library(telemill_link
+  src/parse.cpp
+  src/impairment.cpp
+  src/impaired_transport.cpp
+  src/convert.cpp
+  src/link_options.cpp
+  src/dds_support.cpp
+  src/station_link.cpp
+  src/machine_link.cpp
+)
+add_library(telemill::link ALIAS telemill_link)
+target_include_directories(telemill_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(telemill_link
+  PUBLIC telemill_core telemill_idl fastrtps fastcdr Threads::Threads
+  PRIVATE telemill::options spdlog::spdlog)
+# Shipped QoS profiles, found relative to the source tree (no install step).
+target_compile_definitions(telemill_link PRIVATE TELEMILL_QOS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy/qos")

@@ -1,1 +1,17 @@
-# owned by its component; filled in as it lands
+# Triangle-mesh stencils: STL parts, scene files, exact collision remediation.
+add_library(telemill_mesh
+  src/stl.cpp
+  src/triangle_bvh.cpp
+  src/mesh_stencil.cpp
+  src/scene_file.cpp
+  src/shapes.cpp
+)
+add_library(telemill::mesh ALIAS telemill_mesh)
+target_include_directories(telemill_mesh PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(telemill_mesh
+  PUBLIC telemill::core Eigen3::Eigen
+  PRIVATE telemill::options tomlplusplus::tomlplusplus)
+
+# The part generator: writes config/parts/*.stl (a bracket of real shape).
+add_executable(telemill-make-part tools/make_part.cpp)
+target_link_libraries(telemill-make-part PRIVATE telemill::mesh telemill::options)

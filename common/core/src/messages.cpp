@@ -38,6 +38,7 @@ std::string_view to_string(Reason r) {
     case Reason::operator_estop: return "e-stop";
     case Reason::bad_command: return "bad command";
     case Reason::wrong_state: return "wrong state for command";
+    case Reason::playout_overflow: return "playout buffer full";
     case Reason::count_: break;
   }
   return "unknown";

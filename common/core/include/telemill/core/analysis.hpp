@@ -24,6 +24,12 @@ class VirtualToolModel {
   // One analysis period: target_M is the haptic point mapped to machine space.
   Status step(const MachinePoint& target_M, double period_s, VirtualTool& vt) const noexcept;
 
+  // Whether vt is a state step() can start from: finite, inside the
+  // envelope, outside the stencil, its last step within v_max T, and its
+  // braking path (see docs/core.md) free. A tool at rest at a free point
+  // inside the envelope always is. Returns ok or the reason it is not.
+  Status check_state(const VirtualTool& vt, double period_s) const noexcept;
+
   const MachineProfile& profile() const { return profile_; }
   const Stencil& stencil() const { return *stencil_; }
   ContactModel contact() const { return contact_; }

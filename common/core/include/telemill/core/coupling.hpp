@@ -19,7 +19,9 @@ struct CouplingGains {
 
 // Builds gains from a device profile (defaults from the profile where an
 // argument is negative) and checks them; throws std::invalid_argument naming
-// the gain and the device limit it breaks.
+// the gain and the device limit it breaks. The device's stable stiffness is
+// taken as given for a 1 ms haptic period and scaled down by 1 ms / period
+// for slower loops (see docs/core.md, "Coupling").
 CouplingGains make_coupling_gains(const DeviceProfile& device, double stiffness_n_per_m = -1.0,
                                   double damping_n_s_per_m = -1.0, double haptic_period_s = 1e-3);
 

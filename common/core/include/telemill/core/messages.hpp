@@ -61,6 +61,8 @@ enum class Reason : std::uint8_t {
   // command handling
   bad_command,
   wrong_state,
+  // machine-site additions
+  playout_overflow,  // accepted setpoint would not fit the playout buffer
   count_  // keep last
 };
 constexpr std::size_t kReasonCount = static_cast<std::size_t>(Reason::count_);
@@ -103,6 +105,7 @@ struct MachineCounters {
   std::uint64_t steps_commanded{0};
   std::uint64_t steps_taken{0};
   std::uint64_t steps_lost{0};  // known only to a simulator; a real open-loop drive cannot tell
+  std::uint64_t inbox_overflow{0};  // setpoints/commands dropped because the machine's inbox was full
 };
 
 struct MachineStatus {

@@ -1,0 +1,55 @@
+#pragma once
+// Options shared by both endpoints of the link. Validated once when an
+// endpoint is built (throws std::invalid_argument naming the bad field).
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "telemill/link/impairment.hpp"
+
+namespace telemill::link {
+
+enum class TransportKind : std::uint8_t {
+  udp,  // UDPv4 (loopback or LAN); what a real deployment uses
+  shm,  // Fast DDS shared memory: both processes on one host
+};
+TransportKind parse_transport(std::string_view text);  // "udp" | "shm"
+std::string_view to_string(TransportKind t);
+
+struct LinkOptions {
+  // DDS domain; give every test its own so they can run in parallel.
+  int domain_id{0};
+  // This machine site's id (the station names the machine it drives). All
+  // topics are keyed by it and every endpoint joins the partition "telemill/m<id>".
+  std::uint32_t machine_id{1};
+  // Fast DDS XML profiles. Empty: the file named by FASTRTPS_DEFAULT_PROFILES_FILE
+  // when that is set, else the shipped deploy/qos/telemill_link.xml.
+  std::string qos_file;
+  TransportKind transport{TransportKind::udp};
+  // What the link does to packets this process receives. A symmetric link is
+  // the same settings given to both processes (each impairs its own receipt).
+  ImpairmentConfig impairment{};
+  // Insert the impairment layer even when `impairment` is clean, so that the
+  // partition switch (impairment()->set_partitioned) is available.
+  bool impairment_layer{false};
+  // Station side: setpoints carried per sample (N). Up to N-1 consecutive lost
+  // samples lose no setpoint. 1..16.
+  std::uint32_t setpoint_history{8};
+  // Heartbeat write period. The peer declares this side lost when no heartbeat
+  // arrived for the liveliness lease of the QoS profile (1 s shipped); the
+  // period must be at most a third of that lease.
+  std::chrono::nanoseconds heartbeat_period{std::chrono::milliseconds(50)};
+  // Participant name shown by DDS tools; empty: "telemill-station-m<id>" / "telemill-machine-m<id>".
+  std::string participant_name;
+
+  void validate() const;
+};
+
+// The shipped profile file (compiled-in path into the source tree).
+std::string default_qos_file();
+// The profile file an endpoint built with these options will load.
+std::string resolve_qos_file(const LinkOptions& o);
+
+}  // namespace telemill::link

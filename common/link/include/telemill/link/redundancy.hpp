@@ -1,0 +1,108 @@
+#pragma once
+// The setpoint stream's redundancy, as pure logic (no DDS):
+// - the sender keeps the last N setpoints of the current session and sends
+//   all of them in every sample, so a sample that is lost is covered by any
+//   of the next N-1;
+// - the receiver expands each sample and delivers each sequence number of a
+//   session once, in increasing order, counting what it never saw.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "telemill/core/messages.hpp"
+
+namespace telemill::link {
+
+inline constexpr std::size_t kMaxHistory = 16;
+
+// Sender side: a ring of the last `depth` setpoints of one session.
+class SetpointHistory {
+ public:
+  explicit SetpointHistory(std::size_t depth) : depth_(depth < 1 ? 1 : (depth > kMaxHistory ? kMaxHistory : depth)) {}
+
+  // Adds sp (and its write stamp). A different session empties the history
+  // first and returns true, so the caller can retire the old DDS instance.
+  bool push(const Setpoint& sp, std::int64_t write_time_ns) noexcept {
+    const bool new_session = count_ == 0 || sp.session_id != session_;
+    if (new_session) {
+      count_ = 0;
+      head_ = 0;
+      session_ = sp.session_id;
+    }
+    items_[head_] = Item{sp, write_time_ns};
+    head_ = (head_ + 1) % depth_;
+    if (count_ < depth_) ++count_;
+    const bool retire = new_session && had_session_;
+    had_session_ = true;
+    return retire;
+  }
+
+  std::size_t size() const noexcept { return count_; }
+  std::size_t depth() const noexcept { return depth_; }
+  std::uint64_t session() const noexcept { return session_; }
+  // i = 0 is the oldest kept, size()-1 the newest.
+  const Setpoint& at(std::size_t i, std::int64_t* write_time_ns = nullptr) const noexcept {
+    const std::size_t idx = (head_ + depth_ - count_ + i) % depth_;
+    if (write_time_ns != nullptr) *write_time_ns = items_[idx].write_time_ns;
+    return items_[idx].sp;
+  }
+
+ private:
+  struct Item {
+    Setpoint sp{};
+    std::int64_t write_time_ns{0};
+  };
+  std::size_t depth_;
+  std::array<Item, kMaxHistory> items_{};
+  std::size_t head_{0};
+  std::size_t count_{0};
+  std::uint64_t session_{0};
+  bool had_session_{false};
+};
+
+// Receiver side: the last sequence number delivered for the few most recent
+// sessions (a late sample of the previous session is still de-duplicated).
+class SequenceFilter {
+ public:
+  enum class Verdict : std::uint8_t { deliver, duplicate };
+
+  // `missing` is set to the number of sequence numbers skipped before `seq`
+  // in its session (0 for the first point of a session).
+  Verdict accept(std::uint64_t session, std::uint64_t seq, std::uint64_t& missing) noexcept {
+    missing = 0;
+    ++clock_;
+    for (auto& s : slots_) {
+      if (s.used && s.session == session) {
+        s.last_use = clock_;
+        if (seq <= s.last_seq) return Verdict::duplicate;
+        missing = seq - s.last_seq - 1;
+        s.last_seq = seq;
+        return Verdict::deliver;
+      }
+    }
+    // A session not seen (recently): take the least recently used slot.
+    Slot* victim = &slots_[0];
+    for (auto& s : slots_) {
+      if (!s.used) {
+        victim = &s;
+        break;
+      }
+      if (s.last_use < victim->last_use) victim = &s;
+    }
+    *victim = Slot{true, session, seq, clock_};
+    return Verdict::deliver;
+  }
+
+ private:
+  struct Slot {
+    bool used{false};
+    std::uint64_t session{0};
+    std::uint64_t last_seq{0};
+    std::uint64_t last_use{0};
+  };
+  std::array<Slot, 4> slots_{};
+  std::uint64_t clock_{0};
+};
+
+}  // namespace telemill::link

@@ -1,0 +1,282 @@
+#include "dds_support.hpp"
+
+#include <cstdlib>
+#include <random>
+#include <set>
+#include <stdexcept>
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <spdlog/spdlog.h>
+
+namespace telemill::link::detail {
+
+using eprosima::fastrtps::types::ReturnCode_t;
+
+std::string partition_name(std::uint32_t machine_id) { return "telemill/m" + std::to_string(machine_id); }
+
+std::int64_t steady_ns() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+namespace {
+
+std::mutex g_setup_mu;
+
+// Intra-process delivery would hand samples between participants of one
+// process without any transport, bypassing the impairment layer; it is off
+// for the whole process before the first participant exists.
+void prepare_library() {
+  eprosima::fastrtps::LibrarySettingsAttributes att;
+  att.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(att);
+}
+
+// The factory keeps profiles for the whole process; load each file once.
+void load_profiles_once(const std::string& file) {
+  static std::set<std::string> loaded;
+  if (loaded.count(file) != 0) return;
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("link: cannot load the Fast DDS QoS profiles in '" + file +
+                             "' (missing file or invalid XML; see the Fast DDS log above)");
+  }
+  loaded.insert(file);
+}
+
+}  // namespace
+
+// ---- deleters ----
+void ParticipantDeleter::operator()(dds::DomainParticipant* p) const noexcept {
+  if (p == nullptr) return;
+  p->set_listener(nullptr);
+  p->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(p);
+}
+void PublisherDeleter::operator()(dds::Publisher* p) const noexcept {
+  if (p != nullptr) owner->delete_publisher(p);
+}
+void SubscriberDeleter::operator()(dds::Subscriber* s) const noexcept {
+  if (s != nullptr) owner->delete_subscriber(s);
+}
+void TopicDeleter::operator()(dds::Topic* t) const noexcept {
+  if (t != nullptr) owner->delete_topic(t);
+}
+void WriterDeleter::operator()(dds::DataWriter* w) const noexcept {
+  if (w == nullptr) return;
+  w->set_listener(nullptr);
+  owner->delete_datawriter(w);
+}
+void ReaderDeleter::operator()(dds::DataReader* r) const noexcept {
+  if (r == nullptr) return;
+  r->set_listener(nullptr);
+  owner->delete_datareader(r);
+}
+
+void ParticipantLog::on_participant_discovery(dds::DomainParticipant*,
+                                              eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using S = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  const char* what = info.status == S::DISCOVERED_PARTICIPANT ? "discovered"
+                     : info.status == S::REMOVED_PARTICIPANT  ? "removed"
+                     : info.status == S::DROPPED_PARTICIPANT  ? "dropped (lease expired)"
+                                                              : "changed";
+  spdlog::debug("link {}: participant '{}' {}", name_, info.info.m_participantName.to_string(), what);
+}
+
+// ---- DomainSession ----
+
+DomainSession::DomainSession(const LinkOptions& o, const std::string& default_name) {
+  o.validate();
+  qos_file_ = resolve_qos_file(o);
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos pqos;
+  {
+    std::lock_guard<std::mutex> lk(g_setup_mu);
+    prepare_library();
+    load_profiles_once(qos_file_);
+    if (factory->get_participant_qos_from_profile(kParticipantProfile, pqos) != ReturnCode_t::RETCODE_OK) {
+      fail(std::string("no participant profile '") + kParticipantProfile + "'");
+    }
+  }
+  const std::string name = o.participant_name.empty() ? default_name : o.participant_name;
+  pqos.name(name);
+
+  // Transports are set here, not in XML: the impairment layer cannot be
+  // described in 2.9.1's XML, and the built-in transports (UDP + SHM) would
+  // bypass it. Exactly one transport is used.
+  std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> low;
+  if (o.transport == TransportKind::shm) {
+    low = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+  } else {
+    low = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  }
+  pqos.transport().use_builtin_transports = false;
+  pqos.transport().user_transports.clear();
+  if (o.impairment_layer || o.impairment.active()) {
+    impairment_ = std::make_shared<LinkImpairment>(o.impairment);
+    pqos.transport().user_transports.push_back(std::make_shared<ImpairedTransportDescriptor>(low, impairment_));
+  } else {
+    pqos.transport().user_transports.push_back(low);
+  }
+
+  participant_log_ = std::make_unique<ParticipantLog>(name);
+  participant_ = ParticipantPtr(
+      factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos, participant_log_.get(),
+                                  dds::StatusMask::none()));
+  if (!participant_) fail("cannot create the DDS participant on domain " + std::to_string(o.domain_id));
+
+  // One partition per machine id: endpoints of other machines on the same
+  // domain never match, so neither data nor liveliness can cross over.
+  dds::PublisherQos pubq = dds::PUBLISHER_QOS_DEFAULT;
+  pubq.partition().push_back(partition_name(o.machine_id).c_str());
+  publisher_ = PublisherPtr(participant_->create_publisher(pubq), PublisherDeleter{participant_.get()});
+  if (!publisher_) fail("cannot create the publisher");
+  dds::SubscriberQos subq = dds::SUBSCRIBER_QOS_DEFAULT;
+  subq.partition().push_back(partition_name(o.machine_id).c_str());
+  subscriber_ = SubscriberPtr(participant_->create_subscriber(subq), SubscriberDeleter{participant_.get()});
+  if (!subscriber_) fail("cannot create the subscriber");
+}
+
+DomainSession::~DomainSession() { stop_impairment(); }
+
+void DomainSession::stop_impairment() noexcept {
+  if (impairment_) impairment_->stop();
+}
+
+void DomainSession::fail(const std::string& what) const {
+  throw std::runtime_error("link: " + what + " (QoS file '" + qos_file_ + "')");
+}
+
+TopicPtr DomainSession::make_topic(const char* topic_name, const char* type_name) {
+  dds::Topic* topic = participant_->create_topic(topic_name, type_name, dds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) fail(std::string("cannot create topic ") + topic_name);
+  return TopicPtr(topic, TopicDeleter{participant_.get()});
+}
+
+WriterPtr DomainSession::make_writer(dds::Topic* topic, const char* profile, dds::DataWriterListener* listener,
+                                     const dds::StatusMask& mask) {
+  dds::DataWriterQos q;
+  if (publisher_->get_datawriter_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    fail(std::string("no data_writer profile '") + profile + "'");
+  }
+  dds::DataWriter* w = publisher_->create_datawriter(topic, q, listener, mask);
+  if (w == nullptr) fail(std::string("cannot create the writer of profile '") + profile + "' (inconsistent QoS?)");
+  return WriterPtr(w, WriterDeleter{publisher_.get()});
+}
+
+ReaderPtr DomainSession::make_reader(dds::Topic* topic, const char* profile, dds::DataReaderListener* listener,
+                                     const dds::StatusMask& mask) {
+  dds::DataReaderQos q;
+  if (subscriber_->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    fail(std::string("no data_reader profile '") + profile + "'");
+  }
+  dds::DataReader* r = subscriber_->create_datareader(topic, q, listener, mask);
+  if (r == nullptr) fail(std::string("cannot create the reader of profile '") + profile + "' (inconsistent QoS?)");
+  return ReaderPtr(r, ReaderDeleter{subscriber_.get()});
+}
+
+std::chrono::nanoseconds DomainSession::reader_lease(const char* profile) const {
+  dds::DataReaderQos q;
+  if (subscriber_->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    fail(std::string("no data_reader profile '") + profile + "'");
+  }
+  const auto& d = q.liveliness().lease_duration;
+  return std::chrono::seconds(d.seconds) + std::chrono::nanoseconds(d.nanosec);
+}
+
+// ---- PeerMonitor ----
+
+namespace {
+std::uint64_t random_incarnation() {
+  std::random_device rd;
+  std::uint64_t v = 0;
+  while (v == 0) v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  return v;
+}
+}  // namespace
+
+PeerMonitor::PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, LinkCounters& counters,
+                         Report report)
+    : machine_id_(machine_id),
+      period_(period),
+      incarnation_(random_incarnation()),
+      counters_(counters),
+      report_(std::move(report)) {}
+
+PeerMonitor::~PeerMonitor() { stop(); }
+
+void PeerMonitor::start() {
+  thread_ = std::thread([this] { run(); });
+}
+
+void PeerMonitor::stop() noexcept {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void PeerMonitor::run() {
+  telemill_idl::Heartbeat hb;
+  hb.machine_id(machine_id_);
+  hb.incarnation(incarnation_);
+  std::uint64_t counter = 0;
+  auto next = std::chrono::steady_clock::now();
+  std::unique_lock<std::mutex> lk(mu_);
+  while (!stop_) {
+    lk.unlock();
+    hb.counter(++counter);
+    hb.sent_time_ns(steady_ns());
+    if (writer_ != nullptr && writer_->write(&hb)) LinkCounters::inc(counters_.heartbeats_sent);
+    next += period_;
+    lk.lock();
+    cv_.wait_until(lk, next, [this] { return stop_; });
+  }
+}
+
+void PeerMonitor::set_alive(bool alive) {
+  if (alive_.load(std::memory_order_relaxed) == alive) return;
+  alive_.store(alive, std::memory_order_release);
+  if (!alive) LinkCounters::inc(counters_.peer_lost);
+  cv_.notify_all();
+  report_(alive, MonoTime{steady_ns()});
+}
+
+bool PeerMonitor::wait_alive(std::chrono::nanoseconds timeout) const {
+  std::unique_lock<std::mutex> lk(mu_);
+  return cv_.wait_for(lk, timeout, [this] { return alive_.load(std::memory_order_acquire); });
+}
+
+void PeerMonitor::on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) {
+  std::lock_guard<std::mutex> lk(mu_);
+  alive_writers_ = s.alive_count;
+  set_alive(alive_writers_ > 0);
+}
+
+void PeerMonitor::on_data_available(dds::DataReader* reader) {
+  telemill_idl::Heartbeat hb;
+  dds::SampleInfo info;
+  while (reader->take_next_sample(&hb, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    if (hb.machine_id() != machine_id_) {
+      LinkCounters::inc(counters_.samples_wrong_machine);
+      continue;
+    }
+    LinkCounters::inc(counters_.heartbeats_received);
+    std::lock_guard<std::mutex> lk(mu_);
+    if (peer_incarnation_ != 0 && hb.incarnation() != peer_incarnation_) {
+      // The peer restarted faster than its lease could expire: say so.
+      LinkCounters::inc(counters_.peer_restarts);
+      set_alive(false);
+    }
+    peer_incarnation_ = hb.incarnation();
+    if (alive_writers_ > 0) set_alive(true);
+  }
+}
+
+}  // namespace telemill::link::detail

@@ -1,0 +1,219 @@
+#pragma once
+// DDS plumbing shared by both endpoints (private to telemill_link):
+// RAII owners for every entity, profile loading, participant QoS with our
+// transports, and the heartbeat/peer-liveness machinery.
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "telemill/core/clock.hpp"
+#include "telemill/link/guarded_types.hpp"
+#include "telemill/link/impaired_transport.hpp"
+#include "telemill/link/link_options.hpp"
+#include "telemill/link/link_stats.hpp"
+
+namespace telemill::link::detail {
+
+namespace dds = eprosima::fastdds::dds;
+
+// Topic names and profile names (deploy/qos/telemill_link.xml).
+inline constexpr const char* kSetpointTopic = "telemill/setpoints";
+inline constexpr const char* kStatusTopic = "telemill/status";
+inline constexpr const char* kCommandTopic = "telemill/commands";
+inline constexpr const char* kAckTopic = "telemill/acks";
+inline constexpr const char* kStationHeartbeatTopic = "telemill/heartbeat/station";
+inline constexpr const char* kMachineHeartbeatTopic = "telemill/heartbeat/machine";
+inline constexpr const char* kParticipantProfile = "telemill_participant";
+
+std::string partition_name(std::uint32_t machine_id);
+std::int64_t steady_ns() noexcept;
+
+// ---- RAII owners. Each deleter detaches the listener first, so no callback
+// can reach a listener after its entity is gone; members of an endpoint are
+// declared so that entities die before their listeners and before the
+// participant that contains them.
+struct ParticipantDeleter {
+  void operator()(dds::DomainParticipant* p) const noexcept;
+};
+struct PublisherDeleter {
+  dds::DomainParticipant* owner;
+  void operator()(dds::Publisher* p) const noexcept;
+};
+struct SubscriberDeleter {
+  dds::DomainParticipant* owner;
+  void operator()(dds::Subscriber* s) const noexcept;
+};
+struct TopicDeleter {
+  dds::DomainParticipant* owner;
+  void operator()(dds::Topic* t) const noexcept;
+};
+struct WriterDeleter {
+  dds::Publisher* owner;
+  void operator()(dds::DataWriter* w) const noexcept;
+};
+struct ReaderDeleter {
+  dds::Subscriber* owner;
+  void operator()(dds::DataReader* r) const noexcept;
+};
+using ParticipantPtr = std::unique_ptr<dds::DomainParticipant, ParticipantDeleter>;
+using PublisherPtr = std::unique_ptr<dds::Publisher, PublisherDeleter>;
+using SubscriberPtr = std::unique_ptr<dds::Subscriber, SubscriberDeleter>;
+using TopicPtr = std::unique_ptr<dds::Topic, TopicDeleter>;
+using WriterPtr = std::unique_ptr<dds::DataWriter, WriterDeleter>;
+using ReaderPtr = std::unique_ptr<dds::DataReader, ReaderDeleter>;
+
+// Discovery is only logged; the mask is none() so that this listener never
+// takes DATA_ON_READERS away from the readers' own on_data_available.
+class ParticipantLog final : public dds::DomainParticipantListener {
+ public:
+  explicit ParticipantLog(std::string name) : name_(std::move(name)) {}
+  void on_participant_discovery(dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+
+ private:
+  std::string name_;
+};
+
+// Every writer gets one of these (2.9.1 dereferences a null writer listener
+// when an offered deadline is missed).
+class WriterWatch final : public dds::DataWriterListener {
+ public:
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& s) override {
+    matched_.store(s.current_count, std::memory_order_release);
+  }
+  void on_offered_deadline_missed(dds::DataWriter*, const dds::OfferedDeadlineMissedStatus&) override {
+    deadline_missed_.fetch_add(1, std::memory_order_relaxed);
+  }
+  void on_liveliness_lost(dds::DataWriter*, const dds::LivelinessLostStatus&) override {
+    liveliness_lost_.fetch_add(1, std::memory_order_relaxed);
+  }
+  int matched() const noexcept { return matched_.load(std::memory_order_acquire); }
+  static dds::StatusMask mask() {
+    dds::StatusMask m = dds::StatusMask::publication_matched();
+    m << dds::StatusMask::offered_deadline_missed() << dds::StatusMask::liveliness_lost();
+    return m;
+  }
+
+ private:
+  std::atomic<int> matched_{0};
+  std::atomic<std::uint64_t> deadline_missed_{0};
+  std::atomic<std::uint64_t> liveliness_lost_{0};
+};
+
+// The participant, its publisher and subscriber, the impairment layer and the
+// loaded profiles of one endpoint.
+class DomainSession {
+ public:
+  DomainSession(const LinkOptions& o, const std::string& default_name);
+  ~DomainSession();
+  DomainSession(const DomainSession&) = delete;
+  DomainSession& operator=(const DomainSession&) = delete;
+
+  // Registers a guarded type once; the session keeps it alive.
+  template <class G>
+  G* register_type() {
+    auto* t = new G();
+    dds::TypeSupport ts(t);
+    if (ts.register_type(participant_.get()) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      fail(std::string("cannot register type ") + ts.get_type_name());
+    }
+    types_.push_back(ts);
+    return t;
+  }
+  TopicPtr make_topic(const char* topic_name, const char* type_name);
+  WriterPtr make_writer(dds::Topic* topic, const char* profile, dds::DataWriterListener* listener,
+                        const dds::StatusMask& mask);
+  ReaderPtr make_reader(dds::Topic* topic, const char* profile, dds::DataReaderListener* listener,
+                        const dds::StatusMask& mask);
+  // Liveliness lease of a reader profile (for validating the heartbeat period).
+  std::chrono::nanoseconds reader_lease(const char* profile) const;
+
+  // Joins the impairment worker; call before any entity is deleted.
+  void stop_impairment() noexcept;
+  LinkImpairment* impairment() const noexcept { return impairment_.get(); }
+  const std::string& qos_file() const { return qos_file_; }
+  [[noreturn]] void fail(const std::string& what) const;
+
+ private:
+  std::string qos_file_;
+  std::shared_ptr<LinkImpairment> impairment_;
+  std::unique_ptr<ParticipantLog> participant_log_;
+  // Declared after what they use, so they are destroyed first.
+  ParticipantPtr participant_;
+  PublisherPtr publisher_;
+  SubscriberPtr subscriber_;
+  std::vector<dds::TypeSupport> types_;
+};
+
+// Writes this side's heartbeat at a fixed period from its own thread, and
+// watches the peer's: the peer is alive while its heartbeat writer's
+// MANUAL_BY_TOPIC liveliness holds (lease from the QoS profile); a new
+// incarnation (the peer restarted) is reported as a loss followed by alive.
+class PeerMonitor final : public dds::DataReaderListener {
+ public:
+  using Report = std::function<void(bool alive, MonoTime at)>;
+
+  PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, LinkCounters& counters, Report report);
+  ~PeerMonitor() override;
+
+  // Wiring (after construction, before start()).
+  void attach(dds::DataWriter* own_heartbeat_writer) { writer_ = own_heartbeat_writer; }
+  void start();
+  void stop() noexcept;  // joins the heartbeat thread; idempotent
+
+  bool alive() const noexcept { return alive_.load(std::memory_order_acquire); }
+  bool wait_alive(std::chrono::nanoseconds timeout) const;
+
+  void on_data_available(dds::DataReader* reader) override;
+  void on_liveliness_changed(dds::DataReader* reader, const dds::LivelinessChangedStatus& s) override;
+  void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus&) override {
+    LinkCounters::inc(counters_.heartbeat_deadline_missed);
+  }
+  static dds::StatusMask mask() {
+    dds::StatusMask m = dds::StatusMask::data_available();
+    m << dds::StatusMask::liveliness_changed() << dds::StatusMask::requested_deadline_missed();
+    return m;
+  }
+
+ private:
+  void run();
+  void set_alive(bool alive);  // under mu_
+
+  const std::uint32_t machine_id_;
+  const std::chrono::nanoseconds period_;
+  const std::uint64_t incarnation_;
+  LinkCounters& counters_;
+  Report report_;
+  dds::DataWriter* writer_{nullptr};
+
+  mutable std::mutex mu_;
+  mutable std::condition_variable cv_;
+  bool stop_{false};
+  int alive_writers_{0};
+  std::uint64_t peer_incarnation_{0};
+  std::atomic<bool> alive_{false};
+  std::thread thread_;
+};
+
+}  // namespace telemill::link::detail

@@ -1,0 +1,73 @@
+#include "telemill/link/link_options.hpp"
+
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+#include "telemill/link/link_stats.hpp"
+
+namespace telemill::link {
+
+TransportKind parse_transport(std::string_view text) {
+  if (text == "udp") return TransportKind::udp;
+  if (text == "shm") return TransportKind::shm;
+  throw std::invalid_argument("link: transport = '" + std::string(text) + "': expected udp or shm");
+}
+
+std::string_view to_string(TransportKind t) { return t == TransportKind::shm ? "shm" : "udp"; }
+
+void LinkOptions::validate() const {
+  // Fast DDS maps the domain id to UDP ports; beyond 232 they overflow.
+  if (domain_id < 0 || domain_id > 232) {
+    throw std::invalid_argument("link: domain_id = " + std::to_string(domain_id) + ": must lie in [0, 232]");
+  }
+  if (setpoint_history < 1 || setpoint_history > 16) {
+    throw std::invalid_argument("link: setpoint_history = " + std::to_string(setpoint_history) +
+                                ": must lie in [1, 16]");
+  }
+  if (heartbeat_period < std::chrono::milliseconds(1) || heartbeat_period > std::chrono::seconds(10)) {
+    throw std::invalid_argument("link: heartbeat_period must lie in [1 ms, 10 s]");
+  }
+  impairment.validate();
+}
+
+std::string default_qos_file() { return std::string(TELEMILL_QOS_DIR) + "/telemill_link.xml"; }
+
+std::string resolve_qos_file(const LinkOptions& o) {
+  if (!o.qos_file.empty()) return o.qos_file;
+  if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env != nullptr && *env != '\0') return env;
+  return default_qos_file();
+}
+
+LinkStats LinkCounters::snapshot(std::uint64_t payloads_refused) const noexcept {
+  auto g = [](const std::atomic<std::uint64_t>& a) { return a.load(std::memory_order_relaxed); };
+  LinkStats s;
+  s.setpoints_sent = g(setpoints_sent);
+  s.setpoints_dropped_local = g(setpoints_dropped_local);
+  s.setpoints_refused_local = g(setpoints_refused_local);
+  s.commands_sent = g(commands_sent);
+  s.commands_unmatched = g(commands_unmatched);
+  s.status_received = g(status_received);
+  s.acks_received = g(acks_received);
+  s.batches_received = g(batches_received);
+  s.setpoints_delivered = g(setpoints_delivered);
+  s.setpoints_recovered = g(setpoints_recovered);
+  s.setpoints_duplicate = g(setpoints_duplicate);
+  s.setpoints_missing = g(setpoints_missing);
+  s.status_sent = g(status_sent);
+  s.status_dropped_local = g(status_dropped_local);
+  s.acks_sent = g(acks_sent);
+  s.acks_dropped_local = g(acks_dropped_local);
+  s.commands_received = g(commands_received);
+  s.samples_invalid = g(samples_invalid);
+  s.samples_wrong_machine = g(samples_wrong_machine);
+  s.payloads_refused = payloads_refused;
+  s.heartbeats_sent = g(heartbeats_sent);
+  s.heartbeats_received = g(heartbeats_received);
+  s.heartbeat_deadline_missed = g(heartbeat_deadline_missed);
+  s.peer_lost = g(peer_lost);
+  s.peer_restarts = g(peer_restarts);
+  return s;
+}
+
+}  // namespace telemill::link

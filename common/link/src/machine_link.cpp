@@ -1,0 +1,247 @@
+#include "telemill/link/machine_link.hpp"
+
+#include <semaphore>
+
+#include <spdlog/spdlog.h>
+
+#include "dds_support.hpp"
+#include "telemill/link/convert.hpp"
+#include "telemill/link/mpsc_queue.hpp"
+#include "telemill/link/redundancy.hpp"
+
+namespace telemill::link {
+
+using namespace detail;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+// Setpoints and commands from the station, validated, expanded from the
+// redundancy history and de-duplicated before the inbox sees them.
+class MachineReaders final : public dds::DataReaderListener {
+ public:
+  MachineReaders(std::uint32_t machine_id, MachineInbox& inbox, SetpointObserver* observer, LinkCounters& c)
+      : machine_id_(machine_id), inbox_(inbox), observer_(observer), c_(c) {}
+
+  dds::DataReader* setpoint_reader{nullptr};
+  dds::DataReader* command_reader{nullptr};
+
+  void on_data_available(dds::DataReader* reader) override {
+    if (reader == setpoint_reader) {
+      take_setpoints(reader);
+    } else if (reader == command_reader) {
+      take_commands(reader);
+    }
+  }
+  static dds::StatusMask mask() { return dds::StatusMask::data_available(); }
+
+ private:
+  void take_setpoints(dds::DataReader* reader) {
+    // One listener thread per reader at a time in practice, but the filter's
+    // state is small and a lock here costs nothing on the DDS thread.
+    std::lock_guard<std::mutex> lk(setpoint_mu_);
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&batch_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;  // unregister / dispose notices
+      const std::int64_t rx_ns = steady_ns();
+      const WireError e = check_batch(batch_, machine_id_);
+      if (e != WireError::none) {
+        LinkCounters::inc(e == WireError::wrong_machine ? c_.samples_wrong_machine : c_.samples_invalid);
+        continue;
+      }
+      LinkCounters::inc(c_.batches_received);
+      const std::size_t n = batch_.count();
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto& p = batch_.history()[i];
+        std::uint64_t missing = 0;
+        if (filter_.accept(batch_.session_id(), p.seq_no(), missing) == SequenceFilter::Verdict::duplicate) {
+          LinkCounters::inc(c_.setpoints_duplicate);
+          continue;
+        }
+        if (missing > 0) LinkCounters::inc(c_.setpoints_missing, missing);
+        Setpoint sp;
+        (void)from_wire(p, batch_.machine_id(), batch_.session_id(), sp);  // checked by check_batch
+        const bool recovered = i + 1 < n;
+        if (recovered) LinkCounters::inc(c_.setpoints_recovered);
+        LinkCounters::inc(c_.setpoints_delivered);
+        if (observer_ != nullptr) {
+          observer_->on_setpoint_receipt(
+              SetpointReceipt{batch_.session_id(), p.seq_no(), p.write_time_ns(), rx_ns, recovered});
+        }
+        inbox_.on_setpoint(sp, MonoTime{rx_ns});
+      }
+    }
+  }
+
+  void take_commands(dds::DataReader* reader) {
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&command_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      Command c;
+      const WireError e = from_wire(command_, machine_id_, c);
+      if (e != WireError::none) {
+        LinkCounters::inc(e == WireError::wrong_machine ? c_.samples_wrong_machine : c_.samples_invalid);
+        continue;
+      }
+      LinkCounters::inc(c_.commands_received);
+      inbox_.on_command(c, MonoTime{steady_ns()});
+    }
+  }
+
+  const std::uint32_t machine_id_;
+  MachineInbox& inbox_;
+  SetpointObserver* observer_;
+  LinkCounters& c_;
+  std::mutex setpoint_mu_;
+  SequenceFilter filter_;
+  telemill_idl::SetpointBatch batch_;
+  telemill_idl::CommandWire command_;
+};
+
+}  // namespace
+
+struct MachineLink::Impl {
+  Impl(const LinkOptions& o, MachineInbox& inbox, SetpointObserver* observer)
+      : opts(o),
+        readers(o.machine_id, inbox, observer, counters),
+        monitor(o.machine_id, o.heartbeat_period, counters,
+                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }),
+        session(o, "telemill-machine-m" + std::to_string(o.machine_id)) {
+    const auto lease = session.reader_lease("telemill_heartbeat_reader");
+    if (o.heartbeat_period * 3 > lease) {
+      session.fail("heartbeat_period must be at most a third of the heartbeat liveliness lease");
+    }
+    setpoint_type = session.register_type<GuardedSetpointBatchType>();
+    status_type = session.register_type<GuardedStatusType>();
+    command_type = session.register_type<GuardedCommandType>();
+    ack_type = session.register_type<GuardedAckType>();
+    hb_type = session.register_type<GuardedHeartbeatType>();
+    setpoint_topic = session.make_topic(kSetpointTopic, setpoint_type->getName());
+    status_topic = session.make_topic(kStatusTopic, status_type->getName());
+    command_topic = session.make_topic(kCommandTopic, command_type->getName());
+    ack_topic = session.make_topic(kAckTopic, ack_type->getName());
+    own_hb_topic = session.make_topic(kMachineHeartbeatTopic, hb_type->getName());
+    peer_hb_topic = session.make_topic(kStationHeartbeatTopic, hb_type->getName());
+
+    status_writer = session.make_writer(status_topic.get(), "telemill_status_writer", &status_watch,
+                                        WriterWatch::mask());
+    ack_writer = session.make_writer(ack_topic.get(), "telemill_ack_writer", &ack_watch, WriterWatch::mask());
+    hb_writer = session.make_writer(own_hb_topic.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
+    setpoint_reader = session.make_reader(setpoint_topic.get(), "telemill_setpoint_reader", &readers,
+                                          MachineReaders::mask());
+    command_reader = session.make_reader(command_topic.get(), "telemill_command_reader", &readers,
+                                         MachineReaders::mask());
+    readers.setpoint_reader = setpoint_reader.get();
+    readers.command_reader = command_reader.get();
+    peer_hb_reader = session.make_reader(peer_hb_topic.get(), "telemill_heartbeat_reader", &monitor,
+                                         PeerMonitor::mask());
+    monitor.attach(hb_writer.get());
+    monitor.start();
+    publisher = std::thread([this] { publish_loop(); });
+  }
+
+  ~Impl() {
+    stop.store(true, std::memory_order_release);
+    wake.release();
+    if (publisher.joinable()) publisher.join();
+    monitor.stop();
+    session.stop_impairment();
+  }
+
+  void publish_loop() {
+    MachineStatus st;
+    CommandAck ack;
+    telemill_idl::CommandAckWire ack_wire;
+    while (!stop.load(std::memory_order_acquire)) {
+      (void)wake.try_acquire_for(std::chrono::milliseconds(100));
+      // Acks first: they answer a command the operator is waiting on.
+      while (acks.try_pop(ack)) {
+        to_wire(ack, ack_wire);
+        if (ack_writer->write(&ack_wire)) LinkCounters::inc(counters.acks_sent);
+      }
+      // Only the newest status matters; older ones still queued are skipped.
+      bool have = false;
+      while (statuses.try_pop(st)) have = true;
+      if (have) {
+        to_wire(st, status_wire);
+        if (status_writer->write(&status_wire)) LinkCounters::inc(counters.status_sent);
+      }
+    }
+  }
+
+  LinkOptions opts;
+  LinkCounters counters;
+  telemill_idl::MachineStatusWire status_wire;  // publisher thread only
+  BoundedQueue<MachineStatus, 16> statuses;
+  BoundedQueue<CommandAck, 64> acks;
+  std::counting_semaphore<(1 << 30)> wake{0};
+  std::atomic<bool> stop{false};
+
+  WriterWatch status_watch, ack_watch, hb_watch;
+  MachineReaders readers;
+  PeerMonitor monitor;
+
+  DomainSession session;
+  GuardedSetpointBatchType* setpoint_type{nullptr};
+  GuardedStatusType* status_type{nullptr};
+  GuardedCommandType* command_type{nullptr};
+  GuardedAckType* ack_type{nullptr};
+  GuardedHeartbeatType* hb_type{nullptr};
+  TopicPtr setpoint_topic, status_topic, command_topic, ack_topic, own_hb_topic, peer_hb_topic;
+  WriterPtr status_writer, ack_writer, hb_writer;
+  ReaderPtr setpoint_reader, command_reader, peer_hb_reader;
+  std::thread publisher;
+};
+
+MachineLink::MachineLink(const LinkOptions& options, MachineInbox& inbox, SetpointObserver* observer)
+    : impl_(std::make_unique<Impl>(options, inbox, observer)) {}
+
+MachineLink::~MachineLink() = default;
+
+void MachineLink::publish_status(const MachineStatus& st) noexcept {
+  if (!impl_->statuses.try_push(st)) {
+    LinkCounters::inc(impl_->counters.status_dropped_local);
+    return;
+  }
+  impl_->wake.release();
+}
+
+void MachineLink::publish_ack(const CommandAck& ack) noexcept {
+  if (!impl_->acks.try_push(ack)) {
+    LinkCounters::inc(impl_->counters.acks_dropped_local);
+    return;
+  }
+  impl_->wake.release();
+}
+
+bool MachineLink::peer_alive() const noexcept { return impl_->monitor.alive(); }
+
+bool MachineLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  if (!impl_->monitor.wait_alive(timeout)) return false;
+  while (impl_->status_watch.matched() == 0 || impl_->ack_watch.matched() == 0) {
+    if (std::chrono::steady_clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+LinkStats MachineLink::stats() const noexcept {
+  const Impl& i = *impl_;
+  const std::uint64_t refused = i.setpoint_type->refused() + i.status_type->refused() + i.command_type->refused() +
+                                i.ack_type->refused() + i.hb_type->refused();
+  return i.counters.snapshot(refused);
+}
+
+bool MachineLink::has_impairment_layer() const noexcept { return impl_->session.impairment() != nullptr; }
+
+void MachineLink::set_partitioned(bool on) noexcept {
+  if (auto* imp = impl_->session.impairment()) imp->set_partitioned(on);
+}
+
+ImpairmentStats MachineLink::impairment_stats() const {
+  auto* imp = impl_->session.impairment();
+  return imp != nullptr ? imp->stats() : ImpairmentStats{};
+}
+
+}  // namespace telemill::link

@@ -1,0 +1,91 @@
+#pragma once
+// A stencil made of triangle-mesh solids (the part and its fixtures), the
+// tooling-protection plane, and the tool's real shape including its holder.
+//
+// Remediation needs no penetration depth: the virtual tool is always free, so
+// the search starts there (the previous tool) and moves toward the target by
+// exact swept tests: the first contact along a move is found by conservative
+// advancement on the exact tool-triangle distance (GJK), the move is then
+// projected onto the contact planes met so far (as a proxy / god-object
+// does), and the process repeats. A thin wall is never crossed because no
+// move of the search ever passes through anything. See docs/mesh.md.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "telemill/core/scenes.hpp"
+#include "telemill/core/stencil.hpp"
+#include "telemill/mesh/convex.hpp"
+#include "telemill/mesh/triangle_bvh.hpp"
+
+namespace telemill::mesh {
+
+// The tool as a core cylinder grown by a ball, relative to the tip.
+struct ToolModel {
+  double a_mm{0.0};       // core cylinder radius (0: a segment)
+  double z0_mm{0.0};      // core from tip + z0 ...
+  double z1_mm{0.0};      // ... to tip + z1
+  double margin_mm{0.0};  // ball grown around the core
+
+  static ToolModel from(const ToolShape& tool);  // throws std::invalid_argument on a bad shape
+  ToolCore at(const Eigen::Vector3d& tip) const {
+    return ToolCore{Eigen::Vector2d(tip.x(), tip.y()), tip.z() + z0_mm, tip.z() + z1_mm, a_mm, margin_mm};
+  }
+  // The same tool shrunk by depth on every side: a point of the part at least
+  // `depth` inside the real tool is inside the shrunk tool. Used to measure
+  // penetration in tests.
+  ToolModel eroded(double depth_mm) const;
+};
+
+struct MeshStencilOptions {
+  // Clearance the remediation leaves between tool and part, mm. Far below any
+  // chordal error, far above the 1e-9 mm tolerance of the distance.
+  double skin_mm{2e-5};
+  int max_iterations{8};
+};
+
+class MeshStencil final : public Stencil {
+ public:
+  // bodies: closed, outward-wound solids (validated by the loader).
+  MeshStencil(const std::vector<TriangleMesh>& bodies, const ToolShape& tool, double plane_z_mm,
+              std::string description, MeshStencilOptions options = {});
+  MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool, double plane_z_mm, std::string description,
+              MeshStencilOptions options = {});
+
+  bool collides(const MachinePoint& p_M) const noexcept override;
+  bool sweep_collides(const MachinePoint& a_M, const MachinePoint& b_M) const noexcept override;
+  Status nearest_free(const MachinePoint& from_M, const MachinePoint& target_M,
+                      MachinePoint& out_M) const noexcept override;
+  std::string describe() const override { return description_; }
+
+  // Exact distance between the tool at p_M and the nearest triangle, capped at
+  // max_mm (0 when touching or overlapping a surface). Ignores the plane.
+  double clearance_mm(const MachinePoint& p_M, double max_mm) const noexcept;
+  // True when the point lies inside one of the solids (winding number).
+  bool inside_solid(const Eigen::Vector3d& p) const noexcept;
+
+  const TriangleBvh& bvh() const { return bvh_; }
+  const ToolModel& tool() const { return tool_; }
+  double plane_z_mm() const { return plane_z_mm_; }
+  const MeshStencilOptions& options() const { return opt_; }
+
+ private:
+  // Overlap of the tool, shrunk by the touch tolerance, with any triangle.
+  bool surface_hit(const Eigen::Vector3d& p) const noexcept;
+  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept;
+  // First contact along a -> b: fraction of the move that is free and the
+  // contact normal there (C-space, pointing away from the obstacle).
+  // `hit` is the triangle met (null for the plane or no contact).
+  double first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Eigen::Vector3d& normal,
+                       const Triangle*& hit) const noexcept;
+
+  TriangleBvh bvh_;
+  ToolModel tool_;
+  ToolModel touch_tool_;
+  double plane_z_mm_;
+  std::string description_;
+  MeshStencilOptions opt_;
+};
+
+}  // namespace telemill::mesh

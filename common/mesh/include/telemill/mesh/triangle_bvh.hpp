@@ -1,0 +1,77 @@
+#pragma once
+// A bounding-volume hierarchy of axis-aligned boxes over triangles, built
+// once at set-up and queried in the analysis loop without allocation. Our own
+// index rather than FCL's: the tool is always a vertical cylinder (grown by a
+// ball), whose exact distance to a box is two lines, so pruning is exact and
+// cheap, and the traversal stops as soon as a boolean question is answered.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "telemill/mesh/triangle_mesh.hpp"
+
+namespace telemill::mesh {
+
+struct Triangle {
+  Eigen::Vector3d a, b, c;
+};
+
+struct BvhNode {
+  Eigen::Vector3d lo, hi;
+  std::uint32_t first_or_right{0};  // leaf: first triangle; inner: right child (left child is this + 1)
+  std::uint32_t count{0};           // triangles in a leaf, 0 for an inner node
+};
+
+class TriangleBvh {
+ public:
+  static constexpr int kMaxDepth = 96;
+
+  TriangleBvh() = default;
+  explicit TriangleBvh(std::vector<Triangle> triangles);
+
+  const std::vector<Triangle>& triangles() const { return tris_; }
+  const std::vector<BvhNode>& nodes() const { return nodes_; }
+  bool empty() const { return tris_.empty(); }
+  std::size_t memory_bytes() const {
+    return tris_.capacity() * sizeof(Triangle) + nodes_.capacity() * sizeof(BvhNode);
+  }
+
+  // Visits every leaf whose box `prune(lo, hi)` does not reject, calling
+  // leaf(triangle) for its triangles; leaf returning true stops the walk.
+  // Returns true when stopped early.
+  template <typename Prune, typename Leaf>
+  bool visit(Prune&& prune, Leaf&& leaf) const noexcept {
+    if (nodes_.empty()) return false;
+    std::array<std::uint32_t, kMaxDepth> stack{};
+    int top = 0;
+    stack[static_cast<std::size_t>(top++)] = 0;
+    while (top > 0) {
+      const BvhNode& nd = nodes_[stack[static_cast<std::size_t>(--top)]];
+      if (prune(nd.lo, nd.hi)) continue;
+      if (nd.count > 0) {
+        for (std::uint32_t i = 0; i < nd.count; ++i) {
+          if (leaf(tris_[nd.first_or_right + i])) return true;
+        }
+      } else {
+        const auto self = static_cast<std::uint32_t>(&nd - nodes_.data());
+        stack[static_cast<std::size_t>(top++)] = nd.first_or_right;
+        stack[static_cast<std::size_t>(top++)] = self + 1;
+      }
+    }
+    return false;
+  }
+
+ private:
+  std::uint32_t build(std::uint32_t first, std::uint32_t count, std::vector<Eigen::Vector3d>& centroids, int depth);
+
+  std::vector<Triangle> tris_;
+  std::vector<BvhNode> nodes_;
+};
+
+// Triangles of a mesh, in a form the BVH takes.
+std::vector<Triangle> triangles_of(const TriangleMesh& mesh);
+
+}  // namespace telemill::mesh

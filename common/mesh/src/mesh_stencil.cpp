@@ -1,0 +1,392 @@
+#include "telemill/mesh/mesh_stencil.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#ifdef TELEMILL_MESH_DEBUG
+#include <cstdio>
+#endif
+
+namespace telemill::mesh {
+namespace {
+
+// Touching is allowed: collides() asks whether the tool shrunk by this much
+// overlaps anything, so an exact touch (distance 0, as the analytic scenes
+// leave the tool) is free while any real penetration is not.
+constexpr double kTouchMm = 1e-7;
+// Distances at or below this count as contact in the tests below.
+constexpr double kContactEpsMm = 1e-12;
+
+// Exact distance between the tool (core grown by its margin) and a box: both
+// are a 2-D set times a z-interval, so the distance splits into a horizontal
+// and a vertical part.
+double box_distance(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
+  const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
+  const double gxy = std::max(0.0, std::hypot(dx, dy) - c.a);
+  const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
+  return std::hypot(gxy, gz) - c.margin;
+}
+
+PointHull hull_of(const Triangle& t) {
+  PointHull h;
+  h.p[0] = t.a;
+  h.p[1] = t.b;
+  h.p[2] = t.c;
+  h.n = 3;
+  return h;
+}
+
+// The triangle seen from a tool moving by d: its hull with its copy shifted by -d.
+PointHull swept_hull_of(const Triangle& t, const Eigen::Vector3d& d) {
+  PointHull h;
+  h.p[0] = t.a;
+  h.p[1] = t.b;
+  h.p[2] = t.c;
+  h.p[3] = t.a - d;
+  h.p[4] = t.b - d;
+  h.p[5] = t.c - d;
+  h.n = 6;
+  return h;
+}
+
+double tool_distance(const ToolCore& c, const PointHull& h) { return gjk_distance(c, h).distance - c.margin; }
+
+// Smallest-norm correction of target onto {y : n_i . (y - x) >= 0}: tries
+// every active set (at most 3 planes, so 8 sets) and keeps the nearest
+// feasible projection.
+Eigen::Vector3d project_onto_cone(const Eigen::Vector3d& target, const Eigen::Vector3d& x,
+                                  const std::array<Eigen::Vector3d, 3>& n, int count) {
+  Eigen::Vector3d best = x;
+  double best_d2 = (x - target).squaredNorm();
+  const Eigen::Vector3d r = target - x;
+  for (int mask = 0; mask < (1 << count); ++mask) {
+    int k = 0;
+    std::array<int, 3> idx{};
+    for (int i = 0; i < count; ++i) {
+      if (mask & (1 << i)) idx[static_cast<std::size_t>(k++)] = i;
+    }
+    Eigen::Vector3d y = target;
+    if (k > 0) {
+      Eigen::Matrix3d nm = Eigen::Matrix3d::Zero();
+      for (int j = 0; j < k; ++j) nm.col(j) = n[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])];
+      // Unused columns are zero; a unit diagonal there keeps the system regular.
+      Eigen::Matrix3d gm = nm.transpose() * nm;
+      for (int j = k; j < 3; ++j) gm(j, j) = 1.0;
+      const Eigen::Vector3d rhs = nm.transpose() * r;
+      const double det = gm.determinant();
+      if (std::abs(det) < 1e-9) continue;  // dependent planes: another set covers it
+      const Eigen::Vector3d mu = gm.inverse() * rhs;
+      y = target - nm * mu;
+    }
+    bool feasible = true;
+    for (int i = 0; i < count; ++i) {
+      if (n[static_cast<std::size_t>(i)].dot(y - x) < -1e-12) feasible = false;
+    }
+    if (!feasible) continue;
+    const double d2 = (y - target).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = y;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+ToolModel ToolModel::from(const ToolShape& t) {
+  if (!(t.radius_mm > 0.0) || !std::isfinite(t.radius_mm)) {
+    throw std::invalid_argument("tool: radius_mm must be positive and finite, got " + std::to_string(t.radius_mm));
+  }
+  if (!(t.length_mm >= t.radius_mm) || !std::isfinite(t.length_mm)) {
+    throw std::invalid_argument("tool: length_mm (cutter plus holder) must be at least the radius, got " +
+                                std::to_string(t.length_mm));
+  }
+  ToolModel m;
+  switch (t.kind) {
+    case ToolKind::ball:
+      m = ToolModel{0.0, t.radius_mm, t.length_mm, t.radius_mm};
+      break;
+    case ToolKind::flat:
+      m = ToolModel{t.radius_mm, 0.0, t.length_mm, 0.0};
+      break;
+    case ToolKind::bull_nose:
+      if (!(t.corner_radius_mm > 0.0) || !(t.corner_radius_mm <= t.radius_mm)) {
+        throw std::invalid_argument("tool: bull-nose corner_radius_mm must be in (0, radius_mm], got " +
+                                    std::to_string(t.corner_radius_mm));
+      }
+      m = ToolModel{t.radius_mm - t.corner_radius_mm, t.corner_radius_mm, t.length_mm, t.corner_radius_mm};
+      break;
+  }
+  return m;
+}
+
+ToolModel ToolModel::eroded(double depth_mm) const {
+  ToolModel m = *this;
+  if (m.margin_mm >= depth_mm) {
+    m.margin_mm -= depth_mm;
+  } else {
+    const double rest = depth_mm - m.margin_mm;
+    m.margin_mm = 0.0;
+    m.a_mm = std::max(0.0, m.a_mm - rest);
+    m.z0_mm += rest;
+    m.z1_mm -= rest;
+  }
+  return m;
+}
+
+MeshStencil::MeshStencil(const std::vector<TriangleMesh>& bodies, const ToolShape& tool, double plane_z_mm,
+                         std::string description, MeshStencilOptions options)
+    : MeshStencil(
+          [&] {
+            std::vector<Triangle> all;
+            for (const auto& b : bodies) {
+              auto t = triangles_of(b);
+              all.insert(all.end(), t.begin(), t.end());
+            }
+            return all;
+          }(),
+          ToolModel::from(tool), plane_z_mm, std::move(description), options) {}
+
+MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool, double plane_z_mm,
+                         std::string description, MeshStencilOptions options)
+    : bvh_(std::move(triangles)), tool_(tool), touch_tool_(tool.eroded(kTouchMm)), plane_z_mm_(plane_z_mm), description_(std::move(description)),
+      opt_(options) {
+  if (!std::isfinite(plane_z_mm)) throw std::invalid_argument("stencil: tooling plane z is not finite");
+  if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1) throw std::invalid_argument("stencil: bad options");
+}
+
+bool MeshStencil::surface_hit(const Eigen::Vector3d& p) const noexcept {
+  const ToolCore core = touch_tool_.at(p);
+  const double below = kContactEpsMm;
+  return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= below; },
+                    [&](const Triangle& t) { return tool_distance(core, hull_of(t)) < below; });
+}
+
+bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept {
+  const ToolCore core = touch_tool_.at(a);
+  const double below = kContactEpsMm;
+  const Eigen::Vector3d d = b - a;
+  return bvh_.visit(
+      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+        return box_distance(core, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= below;
+      },
+      [&](const Triangle& t) { return tool_distance(core, swept_hull_of(t, d)) < below; });
+}
+
+bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
+  // Winding number along a ray: +1 leaving through an outward face, -1
+  // entering. Overlapping solids add up, so any non-zero count is inside.
+  // Generic directions make grazing an edge or a vertex practically
+  // impossible; two rays must agree, a third decides otherwise.
+  static constexpr std::array<std::array<double, 3>, 3> kDirs{{{0.2718281828, 0.3141592653, 0.9093372826},
+                                                               {-0.5772156649, 0.1414213562, 0.8041138063},
+                                                               {0.6931471806, -0.6180339887, -0.3708203932}}};
+  auto winding = [&](const Eigen::Vector3d& dir) {
+    const Eigen::Vector3d inv = dir.cwiseInverse();
+    int w = 0;
+    bvh_.visit(
+        [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+          double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+          for (int i = 0; i < 3; ++i) {
+            double ta = (lo[i] - p[i]) * inv[i];
+            double tb = (hi[i] - p[i]) * inv[i];
+            if (ta > tb) std::swap(ta, tb);
+            t0 = std::max(t0, ta);
+            t1 = std::min(t1, tb);
+          }
+          return t0 > t1;
+        },
+        [&](const Triangle& t) {
+          const Eigen::Vector3d e1 = t.b - t.a, e2 = t.c - t.a;
+          const Eigen::Vector3d pv = dir.cross(e2);
+          const double det = e1.dot(pv);
+          if (std::abs(det) < 1e-300) return false;
+          const Eigen::Vector3d tv = p - t.a;
+          const double u = tv.dot(pv) / det;
+          if (u < 0.0 || u > 1.0) return false;
+          const Eigen::Vector3d qv = tv.cross(e1);
+          const double v = dir.dot(qv) / det;
+          if (v < 0.0 || u + v > 1.0) return false;
+          if (e2.dot(qv) / det <= 0.0) return false;
+          w += det > 0.0 ? -1 : 1;  // det > 0: the ray meets the front (outer) side: entering
+          return false;
+        });
+    return w;
+  };
+  const auto dir = [](int i) { return Eigen::Vector3d(kDirs[static_cast<std::size_t>(i)][0], kDirs[static_cast<std::size_t>(i)][1], kDirs[static_cast<std::size_t>(i)][2]).normalized(); };
+  const bool i0 = winding(dir(0)) != 0;
+  const bool i1 = winding(dir(1)) != 0;
+  if (i0 == i1) return i0;
+  return winding(dir(2)) != 0;
+}
+
+bool MeshStencil::collides(const MachinePoint& p_M) const noexcept {
+  if (!p_M.all_finite()) return true;
+  if (p_M.z() < plane_z_mm_ - kTouchMm) return true;
+  if (bvh_.empty()) return false;
+  if (surface_hit(p_M.v)) return true;
+  // Touching no surface: the tool is wholly outside or wholly inside a solid.
+  return inside_solid(p_M.v);
+}
+
+bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_M) const noexcept {
+  if (!a_M.all_finite() || !b_M.all_finite()) return true;
+  if (std::min(a_M.z(), b_M.z()) < plane_z_mm_ - kTouchMm) return true;
+  if (bvh_.empty()) return false;
+  // A connected swept volume that meets no surface lies wholly inside or
+  // wholly outside: the start decides.
+  if (swept_hit(a_M.v, b_M.v)) return true;
+  return inside_solid(a_M.v);
+}
+
+double MeshStencil::clearance_mm(const MachinePoint& p_M, double max_mm) const noexcept {
+  const ToolCore core = tool_.at(p_M.v);
+  double best = max_mm;
+  bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= best; },
+             [&](const Triangle& t) {
+               best = std::min(best, std::max(0.0, tool_distance(core, hull_of(t))));
+               return best <= 0.0;
+             });
+  return best;
+}
+
+double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Eigen::Vector3d& normal,
+                                  const Triangle*& hit) const noexcept {
+  hit = nullptr;
+  // Only what the move would really penetrate (beyond the touch tolerance)
+  // stops it: sliding along a face, or onto the next facet of the same flat
+  // face, never does. A stopping contact leaves the tool `rest` away, or
+  // half its present distance when it starts closer than that.
+  const double rest = 1.5 * opt_.skin_mm;
+  const Eigen::Vector3d d = b - a;
+  double lam_min = 1.0;
+  // The tooling plane: the tip may not go below it.
+  if (b.z() < plane_z_mm_ - kTouchMm && d.z() < 0.0) {
+    const double gap = a.z() - plane_z_mm_;
+    const double stop = std::min(rest, 0.5 * std::max(gap, 0.0));
+    const double lam = std::clamp((gap - stop) / -d.z(), 0.0, 1.0);
+    if (lam < lam_min) {
+      lam_min = lam;
+      normal = Eigen::Vector3d::UnitZ();
+    }
+  }
+  const ToolCore touch_a = touch_tool_.at(a);
+  bvh_.visit(
+      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+        return box_distance(touch_a, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= kContactEpsMm;
+      },
+      [&](const Triangle& t) {
+        if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
+        // Conservative advancement: the distance is convex along a straight
+        // translation, so stepping by distance / approach-rate never passes
+        // the contact.
+        const PointHull h = hull_of(t);
+        double lam = 0.0;
+        double stop = rest;
+        Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+        for (int k = 0; k < 24; ++k) {
+          const ToolCore c = tool_.at(a + lam * d);
+          const GjkResult g = gjk_distance(c, h);
+          const double f = g.distance - c.margin;
+          if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
+          const Eigen::Vector3d sep = g.separation;
+          if (g.distance > 1e-12 && sep.norm() > 1e-12) {
+            n = sep.normalized();
+          } else {
+            // Overlapping core (only possible within the tolerance): use the face normal.
+            Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
+            const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
+            if (fn.dot(centre - t.a) < 0.0) fn = -fn;
+            n = fn;
+          }
+          // The distance is convex along the move: once it is not
+          // decreasing it never will, so this triangle is never met.
+          // A move projected onto a contact plane keeps a rounding-level
+          // approach rate; below 1e-9 mm over the whole move it is tangent.
+          const double rate = -d.dot(n);
+          if (rate <= 1e-9) {
+            lam = 1.0;
+            break;
+          }
+          if (f <= stop) break;
+          lam += (f - stop) / rate;
+          if (lam >= 1.0) {
+            lam = 1.0;
+            break;
+          }
+        }
+        if (lam < lam_min) {
+          lam_min = lam;
+          normal = n;
+          hit = &t;
+        }
+        return false;
+      });
+  return lam_min;
+}
+
+Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint& target_M,
+                                 MachinePoint& out_M) const noexcept {
+  if (!from_M.all_finite() || !target_M.all_finite()) return Status::non_finite_input;
+  const Eigen::Vector3d from = from_M.v;
+  const Eigen::Vector3d target = target_M.v;
+  if (from.z() < plane_z_mm_ - kTouchMm || surface_hit(from)) return Status::infeasible;
+  Eigen::Vector3d x = from;
+  Eigen::Vector3d goal = target;
+  // Contacts met so far: a normal and what it belongs to (a triangle, or the
+  // plane when null). Only contacts still touching the tool constrain the
+  // next move: on a curved (finely faceted) surface old facets fall away, in
+  // a concave corner both walls stay.
+  std::array<Eigen::Vector3d, 3> normals{};
+  std::array<const Triangle*, 3> owners{};
+  int nn = 0;
+  const double active_mm = 4.0 * opt_.skin_mm;
+  for (int it = 0; it < opt_.max_iterations; ++it) {
+    if ((goal - x).squaredNorm() < 1e-24) break;
+    Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+    const Triangle* owner = nullptr;
+    const double lam = first_contact(x, goal, n, owner);
+#ifdef TELEMILL_MESH_DEBUG
+    std::fprintf(stderr, "it %d x %.17g %.17g %.17g goal %.17g %.17g %.17g lam %.17g n %g %g %g owner %p\n", it, x.x(), x.y(), x.z(), goal.x(), goal.y(), goal.z(), lam, n.x(), n.y(), n.z(), static_cast<const void*>(owner));
+#endif
+    if (lam >= 1.0) {
+      x = goal;
+      break;
+    }
+    x += lam * (goal - x);
+    const ToolCore core = tool_.at(x);
+    int kept = 0;
+    for (int i = 0; i < nn; ++i) {
+      const auto si = static_cast<std::size_t>(i);
+      const bool same = owners[si] == owner;
+      const bool active = owners[si] ? tool_distance(core, hull_of(*owners[si])) <= active_mm
+                                     : x.z() - plane_z_mm_ <= active_mm;
+      if (!same && active && kept < 2) {
+        normals[static_cast<std::size_t>(kept)] = normals[si];
+        owners[static_cast<std::size_t>(kept)] = owners[si];
+        ++kept;
+      }
+    }
+    normals[static_cast<std::size_t>(kept)] = n;
+    owners[static_cast<std::size_t>(kept)] = owner;
+    nn = kept + 1;
+    goal = project_onto_cone(target, x, normals, nn);
+    if ((goal - x).squaredNorm() < 1e-18) break;
+  }
+  // The search moved along free straight pieces; the machine moves straight
+  // from `from`, so that move must be free too (it can cut a convex corner
+  // the search went round). Otherwise stop at its first contact.
+  if (swept_hit(from, x)) {
+    Eigen::Vector3d n;
+    const Triangle* owner = nullptr;
+    const double lam = first_contact(from, x, n, owner);
+    x = from + lam * (x - from);
+    if (swept_hit(from, x)) x = from;
+  }
+  out_M = MachinePoint(x);
+  return Status::ok;
+}
+
+}  // namespace telemill::mesh

@@ -1,0 +1,47 @@
+#include "telemill/machine_site/summary.hpp"
+
+#include <nlohmann/json.hpp>
+
+namespace telemill::machine_site {
+
+std::string summary_json(const MachineStatus& st, const LoopStats& loop, const DriveCycleStats& drive,
+                         const std::string& profile, const std::string& backend) {
+  nlohmann::json j;
+  j["profile"] = profile;
+  j["backend"] = backend;
+  j["machine_id"] = st.machine_id;
+  j["machine_time_s"] = static_cast<double>(st.machine_time_ns) * 1e-9;
+  j["state"] = std::string(to_string(st.state));
+  j["reason"] = std::string(to_string(st.reason));
+  j["table_mm"] = {st.table_p_M.x(), st.table_p_M.y(), st.table_p_M.z()};
+  j["motor_mm"] = {st.motor_p_M.x(), st.motor_p_M.y(), st.motor_p_M.z()};
+  j["session_id"] = st.session_id;
+  j["last_sequence"] = st.last_sequence;
+  j["playout_depth"] = st.playout_depth;
+  j["playout_latency_s"] = st.playout_latency_s;
+  j["max_tracking_error_mm"] = st.max_tracking_error_mm;
+  j["spindle"] = {{"on", st.spindle_on}, {"rpm", st.spindle_rpm}};
+  j["coolant_on"] = st.coolant_on;
+  const MachineCounters& c = st.counters;
+  nlohmann::json rej = nlohmann::json::object();
+  for (std::size_t i = 0; i < kReasonCount; ++i) {
+    if (c.rejected[i] != 0) rej[std::string(to_string(static_cast<Reason>(i)))] = c.rejected[i];
+  }
+  j["counters"] = {{"received", c.received},           {"executed", c.executed},
+                   {"rejected_total", c.rejected_total}, {"rejected", rej},
+                   {"holds", c.holds},                 {"steps_commanded", c.steps_commanded},
+                   {"steps_taken", c.steps_taken},     {"steps_lost", c.steps_lost},
+                   {"inbox_overflow", c.inbox_overflow}};
+  j["loop"] = {{"cycles", loop.cycles},
+               {"overruns", loop.overruns},
+               {"max_late_us", static_cast<double>(loop.max_late_ns) * 1e-3},
+               {"max_cycle_us", static_cast<double>(loop.max_cycle_ns) * 1e-3}};
+  j["drive"] = {{"reads", drive.reads},
+                {"writes", drive.writes},
+                {"failures", drive.failures},
+                {"max_read_us", static_cast<double>(drive.max_read_ns) * 1e-3},
+                {"max_write_us", static_cast<double>(drive.max_write_ns) * 1e-3}};
+  return j.dump(2);
+}
+
+}  // namespace telemill::machine_site

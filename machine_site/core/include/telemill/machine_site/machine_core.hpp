@@ -1,0 +1,131 @@
+#pragma once
+// The machine-site core: setpoints and commands in, motor targets and status
+// out, independent of any transport.
+//
+// Threads: a transport calls the MachineInbox methods from its own thread
+// (on_setpoint from one thread at a time, on_command from one thread at a
+// time, on_peer_alive from any); they only push into bounded lock-free rings
+// (overflow is counted). Everything else happens in step(), called by one
+// servo thread once per servo period with the time of a telemill::Clock, so
+// the same core runs in real time or in lock-step simulated time.
+// step() does not allocate, lock, log or throw.
+//
+// States (see docs/machine_site.md): DISABLED -> enable -> NEEDS_HOME -> home
+// -> READY -> fresh stream -> RUNNING -> (starved, rejected setpoint, feed
+// hold, link lost) -> HOLD -> fresh stream / resume / reset. FAULT (drive
+// fault, lost steps) and ESTOP stop step output at once and need reset; after
+// either the position is unknown, so the machine needs homing again.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+#include "telemill/core/clock.hpp"
+#include "telemill/core/messages.hpp"
+#include "telemill/core/ports.hpp"
+#include "telemill/core/profile.hpp"
+#include "telemill/core/status.hpp"
+#include "telemill/machine_site/backlash.hpp"
+#include "telemill/machine_site/config.hpp"
+#include "telemill/machine_site/drive.hpp"
+#include "telemill/machine_site/playout.hpp"
+#include "telemill/machine_site/spsc_ring.hpp"
+#include "telemill/machine_site/trajectory.hpp"
+#include "telemill/machine_site/validator.hpp"
+
+namespace telemill::machine_site {
+
+class MachineCore final : public MachineInbox {
+ public:
+  static constexpr std::size_t kSetpointInbox = 1024;
+  static constexpr std::size_t kCommandInbox = 64;
+
+  // Validates profile and config (throws std::invalid_argument naming the
+  // field). The backend and sink must outlive the core.
+  MachineCore(const MachineProfile& profile, const CoreConfig& cfg, DriveBackend& drive, StatusSink& sink);
+
+  // ---- MachineInbox: transport threads ----
+  void on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept override;
+  void on_command(const Command& cmd, MonoTime rx_time) noexcept override;
+  void on_peer_alive(bool alive, MonoTime at) noexcept override;
+
+  // ---- servo thread ----
+  // One servo cycle at machine time now. Returns the drive's status when a
+  // drive call failed (the core has then faulted), ok otherwise.
+  Status step(MonoTime now) noexcept;
+
+  Nanos servo_period() const noexcept { return servo_period_; }
+  // The status as of the last step() (servo thread, or after it stopped).
+  const MachineStatus& status() const noexcept { return status_; }
+  MachineState state() const noexcept { return state_; }
+  // Path position (what the machine is commanded to, compensation removed).
+  const MachinePoint& commanded_p_M() const noexcept { return traj_.sample().p_M; }
+  const MachineVec& commanded_v_M() const noexcept { return traj_.sample().v_M; }
+  const std::array<double, 3>& backlash_offset_mm() const noexcept { return backlash_.offset_mm(); }
+  bool backlash_slewing(int axis) const noexcept { return backlash_.slewing(axis); }
+  const DriveFeedback& feedback() const noexcept { return fb_; }
+  // Period of the running (or last) stream, seconds; 0 before any stream.
+  double stream_period_s() const noexcept { return static_cast<double>(validator_.period_ns()) * 1e-9; }
+  const MachineProfile& profile() const noexcept { return profile_; }
+  const CoreConfig& config() const noexcept { return cfg_; }
+
+ private:
+  struct RxSetpoint {
+    Setpoint sp;
+    MonoTime rx;
+  };
+  struct RxCommand {
+    Command cmd;
+    MonoTime rx;
+  };
+
+  void handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now) noexcept;
+  void handle_command(const Command& cmd, MonoTime now) noexcept;
+  CommandAck apply_command(const Command& cmd, MonoTime now) noexcept;
+  bool accepts_fresh_stream() const noexcept;
+  bool at_rest() const noexcept { return traj_.at_rest(); }
+  void reject(Reason r, MonoTime now) noexcept;
+  void enter_hold(Reason r, MonoTime now) noexcept;
+  void enter_stop_state(MachineState s, Reason r, MonoTime now) noexcept;
+  void end_stream() noexcept;
+  void fill_status(MonoTime now) noexcept;
+  std::array<double, 3> path_mm() const noexcept;
+
+  MachineProfile profile_;
+  CoreConfig cfg_;
+  DriveBackend& drive_;
+  StatusSink& sink_;
+  Nanos servo_period_;
+  Nanos status_period_;
+
+  SpscRing<RxSetpoint, kSetpointInbox> setpoint_rx_;
+  SpscRing<RxCommand, kCommandInbox> command_rx_;
+  std::atomic<std::uint64_t> inbox_overflow_{0};
+  std::atomic<bool> peer_alive_{true};
+
+  SetpointValidator validator_;
+  PlayoutBuffer playout_;
+  PlayoutLatencyChooser latency_;
+  Trajectory traj_;
+  BacklashCompensator backlash_;
+  DriveFeedback fb_{};
+
+  MachineState state_{MachineState::disabled};
+  Reason reason_{Reason::none};
+  bool homed_{false};
+  bool feed_hold_latched_{false};
+  bool peer_was_alive_{true};
+  bool spindle_on_{false};
+  bool coolant_on_{false};
+  double spindle_rpm_{0.0};
+  double latency_s_{0.0};
+  double max_tracking_error_mm_{0.0};
+  MachinePoint c_at_now_M_{};  // path position computed last cycle for this cycle's time
+  bool have_c_at_now_{false};
+  std::int64_t next_status_ns_{INT64_MIN};
+  std::int64_t last_now_ns_{INT64_MIN};
+  MachineCounters counters_{};
+  MachineStatus status_{};
+};
+
+}  // namespace telemill::machine_site

@@ -1,0 +1,71 @@
+#pragma once
+// The playout buffer: accepted setpoints waiting for their playout time.
+//
+// A stream's latency L is fixed when its first setpoint arrives (at t0 on the
+// machine clock): setpoint k plays at  t0 + L + (source_time_k - source_time_0).
+// Playout times therefore keep the stream's own cadence, so setpoints that
+// arrive in a late burst are still executed one period apart, never faster
+// than planned. No clock sync between hosts is needed: only differences of
+// source times and of machine times are used.
+//
+// Fixed-capacity ring inside the object: push/pop never allocate.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "telemill/core/frames.hpp"
+
+namespace telemill::machine_site {
+
+struct PlayoutEntry {
+  MachinePoint p_M{};
+  std::int64_t play_ns{0};  // machine-clock playout time
+  std::uint64_t sequence{0};
+};
+
+class PlayoutBuffer {
+ public:
+  static constexpr std::size_t kCapacity = 4096;
+
+  bool push(const PlayoutEntry& e) noexcept {
+    if (size_ == kCapacity) return false;
+    buf_[(head_ + size_) % kCapacity] = e;
+    ++size_;
+    return true;
+  }
+  const PlayoutEntry& front() const noexcept { return buf_[head_]; }
+  void pop() noexcept {
+    head_ = (head_ + 1) % kCapacity;
+    --size_;
+  }
+  void clear() noexcept {
+    head_ = 0;
+    size_ = 0;
+  }
+  bool empty() const noexcept { return size_ == 0; }
+  std::size_t size() const noexcept { return size_; }
+
+ private:
+  std::array<PlayoutEntry, kCapacity> buf_{};
+  std::size_t head_{0};
+  std::size_t size_{0};
+};
+
+// Chooses a stream's playout latency. Fixed mode returns the configured
+// value. Auto mode (configured latency < 0) covers the worst lateness seen in
+// earlier streams with a margin: L = clamp(2 T + 2 * worst_late, 50 ms, 2 s),
+// starting from 0.3 s before any stream has been seen.
+class PlayoutLatencyChooser {
+ public:
+  explicit PlayoutLatencyChooser(double configured_s) : configured_s_(configured_s) {}
+  bool automatic() const noexcept { return configured_s_ < 0.0; }
+  double choose(double period_s) const noexcept;
+  void observe_stream(double worst_late_s) noexcept;
+
+ private:
+  double configured_s_;
+  double worst_late_s_{-1.0};
+};
+
+}  // namespace telemill::machine_site

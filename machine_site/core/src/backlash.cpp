@@ -1,0 +1,69 @@
+#include "telemill/machine_site/backlash.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace telemill::machine_site {
+
+BacklashCompensator::BacklashCompensator(const std::array<Axis, 3>& axes, bool enabled)
+    : ax_(axes), enabled_(enabled) {}
+
+void BacklashCompensator::reset(const std::array<double, 3>& c_mm) noexcept {
+  for (std::size_t i = 0; i < 3; ++i) {
+    dir_[i] = 1;
+    extreme_mm_[i] = c_mm[i];
+    offset_[i] = enabled_ ? 0.5 * ax_[i].backlash_mm : 0.0;
+    vel_[i] = 0.0;
+  }
+}
+
+bool BacklashCompensator::slewing(int axis) const noexcept {
+  const auto u = static_cast<std::size_t>(axis);
+  return enabled_ && std::fabs(offset_[u] - dir_[u] * 0.5 * ax_[u].backlash_mm) > 1e-12;
+}
+
+const std::array<double, 3>& BacklashCompensator::update(const std::array<double, 3>& c_mm,
+                                                         double dt_s) noexcept {
+  if (!enabled_) return offset_;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Axis& a = ax_[i];
+    if (a.backlash_mm <= 0.0) continue;
+    // Direction tracking with a dead band.
+    if (dir_[i] > 0) {
+      if (c_mm[i] > extreme_mm_[i]) extreme_mm_[i] = c_mm[i];
+      if (c_mm[i] < extreme_mm_[i] - a.deadband_mm) {
+        dir_[i] = -1;
+        extreme_mm_[i] = c_mm[i];
+      }
+    } else {
+      if (c_mm[i] < extreme_mm_[i]) extreme_mm_[i] = c_mm[i];
+      if (c_mm[i] > extreme_mm_[i] + a.deadband_mm) {
+        dir_[i] = 1;
+        extreme_mm_[i] = c_mm[i];
+      }
+    }
+    // Trapezoidal slew of the offset toward its target.
+    const double target = dir_[i] * 0.5 * a.backlash_mm;
+    const double err = target - offset_[i];
+    if (std::fabs(err) < 1e-12 && std::fabs(vel_[i]) < 1e-12) {
+      offset_[i] = target;
+      vel_[i] = 0.0;
+      continue;
+    }
+    // Fastest speed from which the offset can still stop at the target.
+    const double v_stop = std::sqrt(2.0 * a.accel_mm_s2 * std::fabs(err));
+    const double v_want = std::copysign(std::min(a.speed_mm_s, v_stop), err);
+    const double dv_max = a.accel_mm_s2 * dt_s;
+    vel_[i] += std::clamp(v_want - vel_[i], -dv_max, dv_max);
+    double step = vel_[i] * dt_s;
+    // Land exactly on the target instead of overshooting by a fraction of a tick.
+    if ((err > 0.0 && step >= err) || (err < 0.0 && step <= err)) {
+      step = err;
+      vel_[i] = 0.0;
+    }
+    offset_[i] += step;
+  }
+  return offset_;
+}
+
+}  // namespace telemill::machine_site

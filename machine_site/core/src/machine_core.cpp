@@ -1,0 +1,430 @@
+#include "telemill/machine_site/machine_core.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace telemill::machine_site {
+namespace {
+
+std::array<double, 3> field(const MachineProfile& p, double AxisProfile::*m) {
+  return {p.axis[0].*m, p.axis[1].*m, p.axis[2].*m};
+}
+
+BacklashCompensator make_backlash(const MachineProfile& p, const CoreConfig& cfg) {
+  std::array<BacklashCompensator::Axis, 3> ax{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    ax[i].backlash_mm = p.axis[i].backlash_mm;
+    ax[i].speed_mm_s = cfg.backlash_speed_fraction * p.axis[i].max_speed_mm_s;
+    ax[i].accel_mm_s2 = cfg.backlash_accel_fraction * p.axis[i].max_accel_mm_s2;
+    ax[i].deadband_mm = 0.5 / p.axis[i].steps_per_mm;
+  }
+  return BacklashCompensator(ax, cfg.backlash_compensation);
+}
+
+const MachineProfile& checked(const MachineProfile& p, const CoreConfig& cfg) {
+  validate_core_config(cfg, p);
+  return p;
+}
+
+}  // namespace
+
+MachineCore::MachineCore(const MachineProfile& profile, const CoreConfig& cfg, DriveBackend& drive,
+                         StatusSink& sink)
+    : profile_(checked(profile, cfg)),
+      cfg_(cfg),
+      drive_(drive),
+      sink_(sink),
+      servo_period_(seconds_to_nanos(1.0 / cfg.servo_rate_hz)),
+      status_period_(seconds_to_nanos(1.0 / cfg.status_rate_hz)),
+      validator_(StreamLimits::from(cfg, profile)),
+      latency_(cfg.playout_latency_s),
+      traj_(field(profile, &AxisProfile::max_accel_mm_s2), field(profile, &AxisProfile::min_mm),
+            field(profile, &AxisProfile::max_mm)),
+      backlash_(make_backlash(profile, cfg)) {
+  // Until homed the position is unknown; the path sits at the envelope's
+  // centre only so that the numbers are finite.
+  const MachinePoint centre(0.5 * (profile.axis[0].min_mm + profile.axis[0].max_mm),
+                            0.5 * (profile.axis[1].min_mm + profile.axis[1].max_mm),
+                            0.5 * (profile.axis[2].min_mm + profile.axis[2].max_mm));
+  traj_.set_idle(centre);
+  backlash_.reset(path_mm());
+  status_.machine_id = cfg.machine_id;
+}
+
+// ---------------------------------------------------------------- ingress
+
+void MachineCore::on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept {
+  if (!setpoint_rx_.try_push(RxSetpoint{sp, rx_time})) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void MachineCore::on_command(const Command& cmd, MonoTime rx_time) noexcept {
+  if (!command_rx_.try_push(RxCommand{cmd, rx_time})) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void MachineCore::on_peer_alive(bool alive, MonoTime) noexcept {
+  peer_alive_.store(alive, std::memory_order_release);
+}
+
+// ---------------------------------------------------------------- cycle
+
+std::array<double, 3> MachineCore::path_mm() const noexcept {
+  const MachinePoint& p = traj_.sample().p_M;
+  return {p.x(), p.y(), p.z()};
+}
+
+Status MachineCore::step(MonoTime now) noexcept {
+  if (now.ns < last_now_ns_) now.ns = last_now_ns_;  // a clock never runs backwards here
+  last_now_ns_ = now.ns;
+  Status result = Status::ok;
+
+  // 1. Feedback at now (a simulator advances its physics to now).
+  const Status rs = drive_.read(now, fb_);
+  if (rs != Status::ok && state_ != MachineState::fault && state_ != MachineState::estop) {
+    result = rs;
+    enter_stop_state(MachineState::fault, Reason::drive_fault, now);
+  }
+  std::uint64_t lost = 0;
+  for (const AxisFeedback& a : fb_.axis) lost += a.steps_lost;
+  if (cfg_.fault_on_lost_steps && lost > counters_.steps_lost &&
+      (state_ == MachineState::running || state_ == MachineState::hold || state_ == MachineState::ready)) {
+    enter_stop_state(MachineState::fault, Reason::steps_lost, now);
+  }
+
+  // Tracking error: the table against the path position planned for now.
+  if (have_c_at_now_ && fb_.table_measured &&
+      (state_ == MachineState::running || state_ == MachineState::hold)) {
+    Eigen::Vector3d table(fb_.axis[0].table_mm, fb_.axis[1].table_mm, fb_.axis[2].table_mm);
+    max_tracking_error_mm_ = std::max(max_tracking_error_mm_, (table - c_at_now_M_.v).norm());
+  }
+
+  // 2. Peer liveliness.
+  const bool alive = peer_alive_.load(std::memory_order_acquire);
+  if (!alive && peer_was_alive_ && state_ == MachineState::running) enter_hold(Reason::link_lost, now);
+  peer_was_alive_ = alive;
+
+  // 3. Commands first (an e-stop must not wait behind setpoints), then setpoints.
+  RxCommand rc;
+  for (std::size_t n = 0; n < kCommandInbox && command_rx_.try_pop(rc); ++n) handle_command(rc.cmd, now);
+  RxSetpoint rsp;
+  for (std::size_t n = 0; n < kSetpointInbox && setpoint_rx_.try_pop(rsp); ++n) handle_setpoint(rsp.sp, rsp.rx, now);
+
+  // 4. The path one servo period ahead: the step generator spreads the steps
+  // over (now, now + T].
+  const std::int64_t t_next = now.ns + servo_period_.count();
+  const bool moving_state = state_ == MachineState::running || state_ == MachineState::hold;
+  if (moving_state) {
+    bool starved = false;
+    counters_.executed += traj_.advance(t_next, playout_, starved);
+    if (starved && state_ == MachineState::running) {
+      state_ = MachineState::hold;
+      reason_ = Reason::stream_starved;
+      ++counters_.holds;
+      end_stream();
+    }
+  }
+
+  // 5. Motor targets with backlash compensation, to the drive. Not before
+  // homing: the path means nothing until the position is known.
+  const bool output =
+      state_ == MachineState::ready || state_ == MachineState::running || state_ == MachineState::hold;
+  if (output) {
+    const std::array<double, 3> c = path_mm();
+    const std::array<double, 3>& o = backlash_.update(c, to_seconds(servo_period_));
+    DriveTargets t;
+    for (std::size_t i = 0; i < 3; ++i) t.motor_mm[i] = c[i] + o[i];
+    t.t_ns = t_next;
+    const Status ws = drive_.write(now, t);
+    if (ws != Status::ok) {
+      result = ws;
+      enter_stop_state(MachineState::fault, Reason::drive_fault, now);
+    }
+  }
+  c_at_now_M_ = traj_.sample().p_M;
+  have_c_at_now_ = true;
+
+  // 6. Status at its own rate.
+  fill_status(now);
+  if (now.ns >= next_status_ns_) {
+    sink_.publish_status(status_);
+    next_status_ns_ = next_status_ns_ == INT64_MIN || now.ns - next_status_ns_ > status_period_.count()
+                          ? now.ns + status_period_.count()
+                          : next_status_ns_ + status_period_.count();
+  }
+  return result;
+}
+
+// ---------------------------------------------------------------- setpoints
+
+bool MachineCore::accepts_fresh_stream() const noexcept {
+  if (feed_hold_latched_ || !peer_alive_.load(std::memory_order_acquire)) return false;
+  return state_ == MachineState::ready || (state_ == MachineState::hold && at_rest());
+}
+
+void MachineCore::handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now) noexcept {
+  ++counters_.received;
+  // Receipt times come from this host's clock; a transport cannot receive in
+  // the future, and a backlog older than a minute is not plausible. Clamping
+  // keeps every later time sum far from overflow.
+  rx.ns = std::clamp(rx.ns, now.ns - 60'000'000'000, now.ns);
+  Reason r = validator_.check_content(sp);
+  if (r != Reason::none) return reject(r, now);
+
+  if (state_ == MachineState::running && validator_.active()) {
+    r = validator_.check_next(sp, rx);
+    if (r != Reason::none) return reject(r, now);
+    std::int64_t late_ns = 0;
+    validator_.lateness_ns(sp, rx, late_ns);  // checked by check_next
+    validator_.note_lateness(late_ns);
+    PlayoutEntry e;
+    e.p_M = sp.p_M;
+    e.sequence = sp.sequence;
+    // t0 + L + (src_k - src_0); check_next bounded every term.
+    e.play_ns = validator_.t0_ns() + seconds_to_nanos(latency_s_).count() + (sp.source_time_ns - validator_.src0_ns());
+    if (!playout_.push(e)) return reject(Reason::playout_overflow, now);
+    validator_.accept(sp);
+    return;
+  }
+
+  if (!accepts_fresh_stream()) return reject(Reason::not_accepting_motion, now);
+  if (validator_.is_retired(sp.session_id)) return reject(Reason::wrong_session, now);
+  r = validator_.check_start(sp, traj_.sample().p_M);
+  if (r != Reason::none) {
+    validator_.retire(sp.session_id);  // a stream that starts with a jump never runs
+    return reject(r, now);
+  }
+  // A fresh stream: its latency is fixed now, on the machine clock.
+  latency_s_ = latency_.choose(static_cast<double>(sp.period_ns) * 1e-9);
+  const double stale_s = cfg_.stale_after_s < 0.0 ? latency_s_ : cfg_.stale_after_s;
+  validator_.begin(sp, rx, seconds_to_nanos(stale_s).count());
+  PlayoutEntry first;
+  first.p_M = sp.p_M;
+  first.sequence = sp.sequence;
+  first.play_ns = rx.ns + seconds_to_nanos(latency_s_).count();
+  playout_.clear();
+  traj_.start_stream(first);
+  state_ = MachineState::running;
+  reason_ = Reason::none;
+}
+
+void MachineCore::reject(Reason r, MonoTime now) noexcept {
+  ++counters_.rejected_total;
+  ++counters_.rejected[static_cast<std::size_t>(r)];
+  // Never skip: a stream with a bad setpoint stops (the next one would jump).
+  if (state_ == MachineState::running) enter_hold(r, now);
+}
+
+void MachineCore::end_stream() noexcept {
+  if (validator_.active()) {
+    latency_.observe_stream(static_cast<double>(validator_.max_lateness_ns()) * 1e-9);
+    validator_.end();
+  }
+}
+
+void MachineCore::enter_hold(Reason r, MonoTime now) noexcept {
+  if (state_ == MachineState::running) {
+    counters_.executed += traj_.begin_hold(now.ns, playout_);
+    ++counters_.holds;
+    end_stream();
+    state_ = MachineState::hold;
+    reason_ = r;
+  } else if (state_ == MachineState::hold && r == Reason::feed_hold) {
+    reason_ = r;
+  }
+}
+
+void MachineCore::enter_stop_state(MachineState s, Reason r, MonoTime now) noexcept {
+  // Step output stops at once; the path freezes where it is.
+  drive_.stop_output(now);
+  traj_.set_idle(traj_.sample().p_M);
+  playout_.clear();
+  end_stream();
+  state_ = s;
+  reason_ = r;
+  homed_ = false;  // steps may have been lost
+  spindle_on_ = false;
+  coolant_on_ = false;
+}
+
+// ---------------------------------------------------------------- commands
+
+void MachineCore::handle_command(const Command& cmd, MonoTime now) noexcept {
+  CommandAck ack = apply_command(cmd, now);
+  ack.machine_id = cfg_.machine_id;
+  ack.command_id = cmd.command_id;
+  ack.state_after = state_;
+  sink_.publish_ack(ack);
+}
+
+CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept {
+  CommandAck ack;
+  auto refuse = [&ack](Reason r) {
+    ack.accepted = false;
+    ack.reason = r;
+    return ack;
+  };
+  auto accept = [&ack]() {
+    ack.accepted = true;
+    ack.reason = Reason::none;
+    return ack;
+  };
+  if (cmd.machine_id != cfg_.machine_id) return refuse(Reason::wrong_machine);
+  const bool stopped = state_ == MachineState::hold && at_rest();
+
+  switch (cmd.type) {
+    case CommandType::estop:
+      enter_stop_state(MachineState::estop, Reason::operator_estop, now);
+      return accept();
+
+    case CommandType::enable:
+      if (state_ == MachineState::estop || state_ == MachineState::fault) return refuse(Reason::wrong_state);
+      if (state_ == MachineState::disabled) {
+        if (drive_.enable(true, now) != Status::ok) {
+          enter_stop_state(MachineState::fault, Reason::drive_fault, now);
+          return refuse(Reason::drive_fault);
+        }
+        state_ = homed_ ? MachineState::ready : MachineState::needs_home;
+        reason_ = Reason::none;
+      }
+      return accept();
+
+    case CommandType::disable:
+      if (state_ == MachineState::disabled) return accept();
+      if (!(state_ == MachineState::needs_home || state_ == MachineState::ready || stopped)) {
+        return refuse(Reason::wrong_state);  // moving, or needs reset first
+      }
+      drive_.enable(false, now);
+      end_stream();
+      state_ = MachineState::disabled;
+      reason_ = Reason::none;
+      spindle_on_ = false;
+      coolant_on_ = false;
+      return accept();
+
+    case CommandType::home: {
+      if (!cmd.p_M.all_finite()) return refuse(Reason::bad_command);
+      for (std::size_t i = 0; i < 3; ++i) {
+        const double v = cmd.p_M[static_cast<int>(i)];
+        if (v < profile_.axis[i].min_mm || v > profile_.axis[i].max_mm) return refuse(Reason::bad_command);
+      }
+      if (!(state_ == MachineState::needs_home || state_ == MachineState::ready || stopped)) {
+        return refuse(Reason::wrong_state);
+      }
+      end_stream();
+      traj_.set_idle(cmd.p_M);
+      backlash_.reset(path_mm());
+      std::array<double, 3> motor{};
+      const std::array<double, 3> c = path_mm();
+      for (std::size_t i = 0; i < 3; ++i) motor[i] = c[i] + backlash_.offset_mm()[i];
+      if (drive_.home(motor, now) != Status::ok) {
+        enter_stop_state(MachineState::fault, Reason::drive_fault, now);
+        return refuse(Reason::drive_fault);
+      }
+      homed_ = true;
+      state_ = MachineState::ready;
+      reason_ = Reason::none;
+      max_tracking_error_mm_ = 0.0;
+      have_c_at_now_ = false;
+      return accept();
+    }
+
+    case CommandType::spindle:
+      if (!std::isfinite(cmd.value) || cmd.value < 0.0 || cmd.value > profile_.spindle_max_rpm) {
+        return refuse(Reason::bad_command);
+      }
+      if (state_ == MachineState::disabled || state_ == MachineState::estop || state_ == MachineState::fault) {
+        return refuse(Reason::wrong_state);
+      }
+      spindle_on_ = cmd.flag;
+      spindle_rpm_ = cmd.value;
+      return accept();
+
+    case CommandType::coolant:
+      if (state_ == MachineState::disabled || state_ == MachineState::estop || state_ == MachineState::fault) {
+        return refuse(Reason::wrong_state);
+      }
+      coolant_on_ = cmd.flag;
+      return accept();
+
+    case CommandType::feed_hold:
+      if (!(state_ == MachineState::running || state_ == MachineState::hold || state_ == MachineState::ready)) {
+        return refuse(Reason::wrong_state);
+      }
+      feed_hold_latched_ = true;
+      enter_hold(Reason::feed_hold, now);
+      return accept();
+
+    case CommandType::resume:
+      if (state_ == MachineState::ready) {
+        feed_hold_latched_ = false;
+        return accept();
+      }
+      if (!stopped) return refuse(Reason::wrong_state);
+      feed_hold_latched_ = false;
+      state_ = MachineState::ready;
+      reason_ = Reason::none;
+      return accept();
+
+    case CommandType::reset:
+      if (state_ == MachineState::fault) {
+        if (drive_.enable(true, now) != Status::ok) return refuse(Reason::drive_fault);
+        state_ = MachineState::needs_home;
+        reason_ = Reason::none;
+        return accept();
+      }
+      if (state_ == MachineState::estop) {
+        drive_.enable(false, now);
+        state_ = MachineState::disabled;
+        reason_ = Reason::none;
+        return accept();
+      }
+      if (stopped) {
+        feed_hold_latched_ = false;
+        state_ = MachineState::ready;
+        reason_ = Reason::none;
+        return accept();
+      }
+      return refuse(Reason::wrong_state);
+  }
+  return refuse(Reason::bad_command);  // a type byte outside the enum
+}
+
+// ---------------------------------------------------------------- status
+
+void MachineCore::fill_status(MonoTime now) noexcept {
+  MachineStatus& s = status_;
+  s.machine_id = cfg_.machine_id;
+  s.machine_time_ns = now.ns;
+  s.state = state_;
+  s.reason = reason_;
+  const std::array<double, 3>& o = backlash_.offset_mm();
+  Eigen::Vector3d table;
+  Eigen::Vector3d motor;
+  for (int i = 0; i < 3; ++i) {
+    const AxisFeedback& a = fb_.axis[static_cast<std::size_t>(i)];
+    table[i] = a.table_mm;
+    motor[i] = a.motor_mm - o[static_cast<std::size_t>(i)];  // compensation removed
+  }
+  s.table_p_M = MachinePoint(table);
+  s.motor_p_M = MachinePoint(motor);
+  s.session_id = validator_.session();
+  s.last_sequence = traj_.last_sequence();
+  s.playout_depth = static_cast<std::uint32_t>(playout_.size());
+  s.playout_latency_s = latency_s_;
+  s.max_tracking_error_mm = max_tracking_error_mm_;
+  s.spindle_rpm = spindle_rpm_;
+  s.spindle_on = spindle_on_;
+  s.coolant_on = coolant_on_;
+  counters_.steps_commanded = 0;
+  counters_.steps_taken = 0;
+  std::uint64_t lost = 0;
+  for (const AxisFeedback& a : fb_.axis) {
+    counters_.steps_commanded += a.steps_commanded;
+    counters_.steps_taken += a.steps_taken;
+    lost += a.steps_lost;
+  }
+  counters_.steps_lost = lost;
+  counters_.inbox_overflow = inbox_overflow_.load(std::memory_order_relaxed);
+  s.counters = counters_;
+}
+
+}  // namespace telemill::machine_site

@@ -1,0 +1,233 @@
+// machine_site: the machine half of telemill. Loads a machine profile and a
+// drive backend, runs the servo loop in real time, and (until a link is
+// wired in) can replay a CSV setpoint stream as if it had been received.
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <spdlog/spdlog.h>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "telemill/core/clock.hpp"
+#include "telemill/core/profile.hpp"
+#include "telemill/machine_site/app.hpp"
+#include "telemill/machine_site/drive_config.hpp"
+#include "telemill/machine_site/queued_sink.hpp"
+#include "telemill/machine_site/setpoint_csv.hpp"
+#include "telemill/machine_site/summary.hpp"
+
+namespace ms = telemill::machine_site;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+// "0.3", "0.3s", "300ms"; "auto" gives -1 when allowed.
+double parse_seconds(const std::string& text, const std::string& option, bool allow_auto) {
+  if (allow_auto && text == "auto") return -1.0;
+  std::string num = text;
+  double scale = 1.0;
+  if (num.size() > 2 && num.substr(num.size() - 2) == "ms") {
+    scale = 1e-3;
+    num.resize(num.size() - 2);
+  } else if (!num.empty() && num.back() == 's') {
+    num.pop_back();
+  }
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(num, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != num.size() || num.empty() || !(v >= 0.0)) {
+    throw std::invalid_argument(option + ": expected a duration such as 0.3s or 300ms" +
+                                std::string(allow_auto ? " or auto" : "") + ", got '" + text + "'");
+  }
+  return v * scale;
+}
+
+telemill::MachineProfile load_profile(const std::string& arg) {
+  const std::filesystem::path p(arg);
+  if (p.extension() == ".toml" || std::filesystem::exists(p)) return telemill::load_machine_profile(p);
+  return telemill::machine_profile_by_name(arg);
+}
+
+void try_realtime(std::thread& t) {
+  sched_param sp{};
+  sp.sched_priority = 80;
+  const int rc = pthread_setschedparam(t.native_handle(), SCHED_FIFO, &sp);
+  if (rc != 0) {
+    spdlog::warn("servo thread runs without SCHED_FIFO ({}); timing may jitter", std::strerror(rc));
+  } else {
+    spdlog::info("servo thread runs SCHED_FIFO priority {}", sp.sched_priority);
+  }
+}
+
+void log_acks(ms::QueuedStatusSink& sink) {
+  telemill::CommandAck ack;
+  while (sink.pop_ack(ack)) {
+    if (ack.accepted) {
+      spdlog::info("command {} accepted, state {}", ack.command_id, telemill::to_string(ack.state_after));
+    } else {
+      spdlog::warn("command {} rejected: {} (state {})", ack.command_id, telemill::to_string(ack.reason),
+                   telemill::to_string(ack.state_after));
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"telemill machine site: runs the (simulated) mill and plays out setpoint streams"};
+  std::string profile_arg = "sherline-2001";
+  std::string backend = "sim";
+  std::string drive_file;
+  std::uint32_t machine_id = 1;
+  double servo_rate_hz = 1000.0;
+  double status_rate_hz = 50.0;
+  std::string latency_arg = "0.3s";
+  std::string stale_arg;
+  double duration_s = -1.0;
+  std::string log_level = "info";
+  std::string summary_file;
+  std::string setpoints_file;
+  bool no_backlash_comp = false;
+  std::vector<double> home_at;
+
+  cli.add_option("--profile", profile_arg, "machine profile name (config/machines/NAME.toml) or file")
+      ->capture_default_str();
+  cli.add_option("--backend", backend, "drive backend")->check(CLI::IsMember({"sim"}))->capture_default_str();
+  cli.add_option("--drive", drive_file, "drive parameter file (default: config/drives/<profile>.toml)");
+  cli.add_option("--machine-id", machine_id, "machine id setpoints and commands must carry")->capture_default_str();
+  cli.add_option("--servo-rate-hz", servo_rate_hz, "interpolator and step-generator update rate")
+      ->check(CLI::Range(10.0, 100000.0))
+      ->capture_default_str();
+  cli.add_option("--status-rate-hz", status_rate_hz, "status publication rate")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+  cli.add_option("--playout-latency", latency_arg, "constant playout latency (e.g. 0.3s, 300ms) or auto")
+      ->capture_default_str();
+  cli.add_option("--stale-after", stale_arg, "reject setpoints later than this (default: the playout latency)");
+  cli.add_option("--duration", duration_s, "seconds to run (default: until the replay ends + 2 s, or SIGINT)");
+  cli.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  cli.add_option("--summary", summary_file, "write final status and counters as JSON to FILE");
+  cli.add_option("--setpoints", setpoints_file,
+                 "replay a CSV setpoint stream (rx_s,session_id,sequence,source_time_ns,period_ns,x_mm,y_mm,z_mm)");
+  cli.add_option("--home", home_at, "zero at this reference X Y Z before replaying (default: first setpoint)")
+      ->expected(3);
+  cli.add_flag("--no-backlash-comp", no_backlash_comp, "run without backlash compensation");
+  CLI11_PARSE(cli, argc, argv);
+
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  try {
+    const telemill::MachineProfile profile = load_profile(profile_arg);
+    const std::filesystem::path drive_path =
+        drive_file.empty() ? ms::default_drive_file(profile) : std::filesystem::path(drive_file);
+    const ms::SimDriveConfig drive = ms::load_drive_config(drive_path, profile);
+
+    ms::CoreConfig cfg;
+    cfg.machine_id = machine_id;
+    cfg.servo_rate_hz = servo_rate_hz;
+    cfg.status_rate_hz = status_rate_hz;
+    cfg.playout_latency_s = parse_seconds(latency_arg, "--playout-latency", true);
+    if (!stale_arg.empty()) cfg.stale_after_s = parse_seconds(stale_arg, "--stale-after", false);
+    cfg.backlash_compensation = !no_backlash_comp;
+
+    telemill::SteadyClock clock;
+    ms::QueuedStatusSink sink;
+    ms::MachineSiteApp app(profile, cfg, ms::make_backend(backend, drive, clock.now()), sink, clock);
+    spdlog::info("machine site: profile {} ({}), backend {}, drive {}, servo {} Hz, status {} Hz, latency {}",
+                 profile.name, profile.description, backend, drive_path.string(), servo_rate_hz, status_rate_hz,
+                 cfg.playout_latency_s < 0 ? std::string("auto") : std::to_string(cfg.playout_latency_s) + " s");
+
+    std::optional<ms::CsvReplay> replay;
+    telemill::MonoTime end = telemill::MonoTime{INT64_MAX};
+    const telemill::MonoTime start = clock.now();
+    std::uint64_t cmd_id = 1;
+    auto send = [&](telemill::CommandType type, telemill::MachinePoint p = {}) {
+      telemill::Command c;
+      c.machine_id = machine_id;
+      c.command_id = cmd_id++;
+      c.type = type;
+      c.p_M = p;
+      app.inbox().on_command(c, clock.now());
+    };
+    if (!setpoints_file.empty()) {
+      auto stream = ms::load_setpoint_csv(setpoints_file, machine_id);
+      if (stream.empty()) throw std::runtime_error(setpoints_file + ": no setpoints");
+      spdlog::info("replaying {} setpoints from {}", stream.size(), setpoints_file);
+      telemill::MachinePoint home = stream.front().sp.p_M;
+      if (home_at.size() == 3) home = telemill::MachinePoint(home_at[0], home_at[1], home_at[2]);
+      send(telemill::CommandType::enable);
+      send(telemill::CommandType::home, home);
+      // The stream starts a little after the commands are through.
+      for (auto& t : stream) t.rx_s += 0.1;
+      replay.emplace(std::move(stream), app.inbox(), start);
+      app.set_cycle_hook(&*replay);
+      end = replay->end_time() + telemill::seconds_to_nanos(2.0 + std::max(0.0, cfg.playout_latency_s));
+    }
+    if (duration_s >= 0.0) end = start + telemill::seconds_to_nanos(duration_s);
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    std::atomic<bool> servo_stop{false};
+    std::thread servo([&] { app.run_until(servo_stop); });
+    try_realtime(servo);
+
+    // The logging side: never inside the servo cycle.
+    telemill::MachineStatus st{};
+    telemill::MachineState last_state = telemill::MachineState::disabled;
+    auto last_log = clock.now();
+    while (!g_stop.load() && clock.now() < end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      log_acks(sink);
+      while (sink.pop_status(st)) {
+        if (st.state != last_state) {
+          spdlog::info("state {} (reason: {})", telemill::to_string(st.state), telemill::to_string(st.reason));
+          last_state = st.state;
+        }
+      }
+      if (clock.now() - last_log > std::chrono::seconds(1)) {
+        last_log = clock.now();
+        spdlog::debug("table ({:.4f}, {:.4f}, {:.4f}) mm, seq {}, depth {}, executed {}, rejected {}, steps lost {}",
+                      st.table_p_M.x(), st.table_p_M.y(), st.table_p_M.z(), st.last_sequence, st.playout_depth,
+                      st.counters.executed, st.counters.rejected_total, st.counters.steps_lost);
+      }
+    }
+    servo_stop.store(true);
+    servo.join();
+    log_acks(sink);
+
+    const telemill::MachineStatus& fin = app.core().status();
+    const ms::LoopStats& loop = app.loop_stats();
+    spdlog::info("final: state {} ({}), executed {}, rejected {}, holds {}, steps commanded {}, lost {}, "
+                 "max tracking error {:.4f} mm, cycles {}, overruns {}, worst lateness {:.1f} us",
+                 telemill::to_string(fin.state), telemill::to_string(fin.reason), fin.counters.executed,
+                 fin.counters.rejected_total, fin.counters.holds, fin.counters.steps_commanded,
+                 fin.counters.steps_lost, fin.max_tracking_error_mm, loop.cycles, loop.overruns,
+                 static_cast<double>(loop.max_late_ns) * 1e-3);
+    if (!summary_file.empty()) {
+      std::ofstream out(summary_file);
+      if (!out) throw std::runtime_error(summary_file + ": cannot write the summary");
+      out << ms::summary_json(fin, loop, app.backend().cycle_stats(), profile.name, backend) << "\n";
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,139 @@
+// bench_link_latency: setpoint latency from StationLink::send_setpoint() in one
+// process to MachineLink's receipt in another, on this host, at 1 kHz.
+// Both stamps are CLOCK_MONOTONIC of the same host. Prints percentiles per
+// case: UDP loopback, shared memory, and UDP with an injected delay (where the
+// figure of interest is the excess over the injected delay).
+//
+//   bench_link_latency [--seconds S] [--delay D] [--cases udp,shm,udp+delay]
+// Unknown arguments (e.g. Google Benchmark flags from `telemill bench`) are ignored.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "../../link/test_support.hpp"
+#include "telemill/link/machine_link.hpp"
+#include "telemill/link/parse.hpp"
+
+using namespace telemill;
+using namespace telemill::link;
+
+namespace {
+
+struct NullInbox final : MachineInbox {
+  void on_setpoint(const Setpoint&, MonoTime) noexcept override {}
+  void on_command(const Command&, MonoTime) noexcept override {}
+  void on_peer_alive(bool, MonoTime) noexcept override {}
+};
+
+class Collect final : public SetpointObserver {
+ public:
+  void on_setpoint_receipt(const SetpointReceipt& r) noexcept override {
+    std::lock_guard<std::mutex> lk(mu);
+    if (!r.recovered) us.push_back(static_cast<double>(r.rx_time_ns - r.write_time_ns) * 1e-3);
+    else ++recovered;
+  }
+  std::mutex mu;
+  std::vector<double> us;
+  std::size_t recovered{0};
+};
+
+std::string peer_path() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  std::string self = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string("./bench_link_latency");
+  return self.substr(0, self.rfind('/') + 1) + "telemill_link_peer";
+}
+
+double pct(const std::vector<double>& v, double p) {
+  if (v.empty()) return 0.0;
+  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+int run_case(const std::string& name, const std::string& transport, std::chrono::nanoseconds delay, int domain,
+             double seconds) {
+  Collect c;
+  NullInbox inbox;
+  LinkOptions o;
+  o.domain_id = domain;
+  o.transport = parse_transport(transport);
+  o.impairment.delay = delay;
+  o.impairment.max_queued_packets = 1'000'000;
+  MachineLink link(o, inbox, &c);
+  const auto count = static_cast<std::uint64_t>(seconds * 1000.0);
+  telemill::link::test::Child station({peer_path(), "--role", "station", "--domain", std::to_string(domain),
+                                       "--transport", transport, "--count", std::to_string(count), "--rate",
+                                       "1000", "--linger", "0.5"});
+  if (!station.started() || station.wait_exit(std::chrono::seconds(static_cast<int>(seconds) + 60)) != 0) {
+    std::fprintf(stderr, "%s: the station process failed (%s)\n", name.c_str(), peer_path().c_str());
+    return 1;
+  }
+  std::vector<double> v;
+  std::size_t recovered = 0;
+  {
+    std::lock_guard<std::mutex> lk(c.mu);
+    v = c.us;
+    recovered = c.recovered;
+  }
+  const std::size_t warmup = std::min<std::size_t>(200, v.size() / 10);
+  v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(warmup));
+  const double d_us = static_cast<double>(delay.count()) * 1e-3;
+  for (auto& x : v) x -= d_us;
+  std::sort(v.begin(), v.end());
+  const LinkStats s = link.stats();
+  std::printf("%-12s %-4s %8zu %9.1f %9.1f %9.1f %9.1f %10.1f %6llu %5zu%s\n", name.c_str(), transport.c_str(),
+              v.size(), pct(v, 0.5), pct(v, 0.9), pct(v, 0.99), pct(v, 0.999), v.empty() ? 0.0 : v.back(),
+              static_cast<unsigned long long>(s.setpoints_missing), recovered,
+              delay.count() > 0 ? "   (figures are latency minus the injected delay)" : "");
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double seconds = 10.0;
+  std::chrono::nanoseconds delay = std::chrono::milliseconds(50);
+  std::string cases = "udp,shm,udp+delay";
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--seconds" && i + 1 < argc) seconds = parse_number(argv[++i], "--seconds", 1.0, 3600.0);
+      else if (a == "--delay" && i + 1 < argc) delay = parse_duration(argv[++i], "--delay");
+      else if (a == "--cases" && i + 1 < argc) cases = argv[++i];
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_link_latency: %s\n", e.what());
+    return 2;
+  }
+  std::printf("setpoint latency, send_setpoint() -> MachineLink receipt, two processes, 1 kHz, %.0f s per case\n",
+              seconds);
+  std::printf("%-12s %-4s %8s %9s %9s %9s %9s %10s %6s %5s\n", "case", "tx", "samples", "p50_us", "p90_us",
+              "p99_us", "p999_us", "max_us", "miss", "recov");
+  int rc = 0;
+  int domain = 140 + static_cast<int>(getpid() % 40);  // apart from the tests' domains
+  std::vector<std::string> list;
+  for (std::size_t pos = 0; pos <= cases.size();) {
+    const std::size_t end = std::min(cases.find(',', pos), cases.size());
+    list.push_back(cases.substr(pos, end - pos));
+    pos = end + 1;
+  }
+  for (const auto& c : list) {
+    if (c == "udp" || c == "shm") {
+      rc |= run_case("no-delay", c, std::chrono::nanoseconds(0), domain++, seconds);
+    } else if (c == "udp+delay" || c == "shm+delay") {
+      rc |= run_case("delay=" + format_duration(delay), c.substr(0, 3), delay, domain++, seconds);
+    } else {
+      std::fprintf(stderr, "bench_link_latency: unknown case '%s' (udp, shm, udp+delay, shm+delay)\n", c.c_str());
+      rc = 2;
+    }
+  }
+  return rc;
+}

@@ -1,0 +1,118 @@
+// The analysis step and the coupling force run in loops: they must not
+// allocate. This binary replaces the global allocation functions with
+// counting ones and checks that the count does not move across the calls.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "telemill/core/analysis.hpp"
+#include "telemill/core/coupling.hpp"
+#include "telemill/core/scenes.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+
+void* counted_alloc(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* counted_aligned(std::size_t n, std::align_val_t al) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const std::size_t a = static_cast<std::size_t>(al);
+  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return counted_alloc(n); }
+void* operator new[](std::size_t n) { return counted_alloc(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned(n, a); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace telemill {
+namespace {
+
+TEST(CoreAlloc, CounterWorks) {
+  const long before = g_allocations.load();
+  auto* p = new int(3);
+  EXPECT_EQ(g_allocations.load(), before + 1);
+  delete p;
+}
+
+TEST(CoreAlloc, AnalysisStepAllocatesNothing) {
+  for (const char* prof : {"sherline-2001", "hobby-router"}) {
+    const MachineProfile profile = machine_profile_by_name(prof);
+    for (const auto& scene : analytic_scene_names()) {
+      for (ContactModel cm : {ContactModel::sliding, ContactModel::sticking}) {
+        const AnalyticSceneInfo info = analytic_scene_info(scene, profile);
+        const VirtualToolModel model(profile, make_analytic_scene(info), cm);
+        const Eigen::Vector3d lo = profile.envelope_min_M().v, hi = profile.envelope_max_M().v;
+        VirtualTool vt;
+        vt.p_M = MachinePoint(lo.x() + 1, lo.y() + 1, hi.z() - 1);
+        std::mt19937_64 rng(1);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        // Targets prepared before counting: the loop itself must not allocate.
+        std::vector<MachinePoint> targets;
+        for (int k = 0; k < 3000; ++k) {
+          targets.emplace_back(lo.x() + u(rng) * (hi.x() - lo.x()), lo.y() + u(rng) * (hi.y() - lo.y()),
+                               lo.z() + u(rng) * (hi.z() - lo.z()));
+        }
+        targets.emplace_back(std::nan(""), 0.0, 0.0);
+        const double T = profile.update_period_s();
+        int contacts = 0;
+        const long before = g_allocations.load();
+        for (const auto& t : targets) {
+          for (int r = 0; r < 5; ++r) {
+            (void)model.step(t, T, vt);
+            contacts += vt.has(kCollision) || vt.has(kBraking);
+          }
+        }
+        (void)model.step(targets[0], -1.0, vt);
+        EXPECT_EQ(g_allocations.load(), before) << prof << " " << scene;
+        if (scene != "plane") {
+          EXPECT_GT(contacts, 0) << prof << " " << scene;
+        }
+      }
+    }
+  }
+}
+
+TEST(CoreAlloc, CouplingForceAllocatesNothing) {
+  const CouplingGains g = make_coupling_gains(device_profile_by_name("falcon"));
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(-40.0, 40.0);
+  double sum = 0.0;
+  const long before = g_allocations.load();
+  for (int k = 0; k < 100000; ++k) {
+    CouplingOutput out;
+    (void)coupling_force(g, HapticPoint(u(rng), u(rng), u(rng)), HapticVec(u(rng), 0, 0),
+                         HapticPoint(u(rng), u(rng), u(rng)), HapticVec(), out);
+    sum += out.f_H.x();
+  }
+  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+}  // namespace
+}  // namespace telemill

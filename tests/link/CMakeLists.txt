@@ -1,0 +1,24 @@
+# Link tests. The multi-process tests spawn telemill_link_peer; each test has
+# its own DDS domain id (110..129) so ctest can run them in parallel.
+add_executable(telemill_link_peer link_peer.cpp)
+target_link_libraries(telemill_link_peer PRIVATE telemill::link CLI11::CLI11 telemill::options)
+
+telemill_add_gtest(test_link_units
+  SOURCES test_link_units.cpp
+  LIBS telemill::link
+  LABELS link
+  TIMEOUT 120)
+
+telemill_add_gtest(test_link_alloc
+  SOURCES test_link_alloc.cpp
+  LIBS telemill::link
+  LABELS link
+  TIMEOUT 120)
+
+telemill_add_gtest(test_link_dds
+  SOURCES test_link_dds.cpp
+  LIBS telemill::link
+  LABELS link
+  TIMEOUT 120)
+target_compile_definitions(test_link_dds PRIVATE TELEMILL_LINK_PEER="$<TARGET_FILE:telemill_link_peer>")
+add_dependencies(test_link_dds telemill_link_peer)

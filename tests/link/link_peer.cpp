@@ -1,0 +1,190 @@
+// telemill_link_peer: the other process of the link tests and benchmarks.
+//
+//   --role machine  runs a MachineLink; counts the setpoints it is handed and
+//                   checks their order; publishes a status every 20 ms whose
+//                   counters carry what it saw (received = setpoints delivered,
+//                   rejected_total = order violations, executed = commands);
+//                   acknowledges every command.
+//   --role station  runs a StationLink; waits for the machine site, streams
+//                   --count setpoints at --rate Hz in session --session, sends
+//                   one command, then lingers --linger seconds and exits 0.
+// Prints "READY" once its endpoint exists and "PEER_ALIVE 0|1" on changes.
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "telemill/link/machine_link.hpp"
+#include "telemill/link/parse.hpp"
+#include "telemill/link/station_link.hpp"
+
+namespace {
+
+using namespace telemill;
+using namespace telemill::link;
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+class MachineEcho final : public MachineInbox {
+ public:
+  void on_setpoint(const Setpoint& sp, MonoTime) noexcept override {
+    if (have_ && sp.session_id == session_ && sp.sequence <= last_) violations_.fetch_add(1);
+    have_ = true;
+    session_ = sp.session_id;
+    last_ = sp.sequence;
+    last_seen_.store(sp.sequence);
+    session_seen_.store(sp.session_id);
+    received_.fetch_add(1);
+  }
+  void on_command(const Command& c, MonoTime) noexcept override {
+    commands_.fetch_add(1);
+    last_command_.store(c.command_id);
+    pending_ack_.store(true);
+  }
+  void on_peer_alive(bool alive, MonoTime) noexcept override {
+    std::printf("PEER_ALIVE %d\n", alive ? 1 : 0);
+    std::fflush(stdout);
+  }
+  MachineStatus status(std::uint32_t machine_id) const {
+    MachineStatus st;
+    st.machine_id = machine_id;
+    st.state = MachineState::running;
+    st.session_id = session_seen_.load();
+    st.last_sequence = last_seen_.load();
+    st.counters.received = received_.load();
+    st.counters.rejected_total = violations_.load();
+    st.counters.executed = commands_.load();
+    st.table_p_M = MachinePoint(1.0, 2.0, 3.0);
+    return st;
+  }
+  std::atomic<bool> pending_ack_{false};
+  std::atomic<std::uint64_t> last_command_{0};
+
+ private:
+  bool have_{false};
+  std::uint64_t session_{0}, last_{0};
+  std::atomic<std::uint64_t> last_seen_{0}, session_seen_{0}, received_{0}, violations_{0}, commands_{0};
+};
+
+class StationPrint final : public StationInbox {
+ public:
+  void on_status(const MachineStatus& st, MonoTime) noexcept override { last_received_.store(st.counters.received); }
+  void on_ack(const CommandAck&, MonoTime) noexcept override { acks_.fetch_add(1); }
+  void on_peer_alive(bool alive, MonoTime) noexcept override {
+    std::printf("PEER_ALIVE %d\n", alive ? 1 : 0);
+    std::fflush(stdout);
+  }
+  std::atomic<std::uint64_t> last_received_{0}, acks_{0};
+};
+
+int run_machine(const LinkOptions& o, double duration_s) {
+  MachineEcho echo;
+  MachineLink link(o, echo);
+  std::printf("READY\n");
+  std::fflush(stdout);
+  const auto start = std::chrono::steady_clock::now();
+  auto next = start;
+  while (!g_stop.load()) {
+    if (duration_s > 0 && std::chrono::steady_clock::now() - start > std::chrono::duration<double>(duration_s)) break;
+    if (echo.pending_ack_.exchange(false)) {
+      CommandAck a;
+      a.machine_id = o.machine_id;
+      a.command_id = echo.last_command_.load();
+      a.accepted = true;
+      a.state_after = MachineState::ready;
+      link.publish_ack(a);
+    }
+    link.publish_status(echo.status(o.machine_id));
+    next += std::chrono::milliseconds(20);
+    std::this_thread::sleep_until(next);
+  }
+  return 0;
+}
+
+int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::uint64_t session, double linger_s) {
+  StationPrint inbox;
+  StationLink link(o, inbox);
+  std::printf("READY\n");
+  std::fflush(stdout);
+  if (!link.wait_for_peer(std::chrono::seconds(20))) {
+    std::fprintf(stderr, "station peer: no machine site within 20 s\n");
+    return 3;
+  }
+  // Discovery of the remaining endpoints settles shortly after the first match.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz));
+  auto next = std::chrono::steady_clock::now();
+  Setpoint sp;
+  sp.machine_id = o.machine_id;
+  sp.session_id = session;
+  sp.period_ns = period.count();
+  for (std::uint64_t i = 0; i < count && !g_stop.load(); ++i) {
+    sp.sequence = i;
+    sp.source_time_ns = std::chrono::steady_clock::now().time_since_epoch().count();
+    sp.p_M = MachinePoint(0.001 * static_cast<double>(i), 0.0, 0.0);
+    link.send_setpoint(sp);
+    next += period;
+    std::this_thread::sleep_until(next);
+  }
+  Command c;
+  c.machine_id = o.machine_id;
+  c.command_id = 77;
+  c.type = CommandType::feed_hold;
+  link.send_command(c);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(linger_s);
+  while (!g_stop.load() && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const LinkStats s = link.stats();
+  std::printf("STATION sent=%llu acks=%llu machine_received=%llu\n",
+              static_cast<unsigned long long>(s.setpoints_sent), static_cast<unsigned long long>(inbox.acks_.load()),
+              static_cast<unsigned long long>(inbox.last_received_.load()));
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"telemill link test peer"};
+  std::string role, transport = "udp", impair, qos;
+  int domain = 0;
+  std::uint32_t machine_id = 1, history = 8;
+  std::uint64_t count = 1000, session = 1;
+  double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0;
+  app.add_option("--role", role, "machine | station")->required();
+  app.add_option("--domain", domain)->required();
+  app.add_option("--machine-id", machine_id);
+  app.add_option("--transport", transport);
+  app.add_option("--impair", impair, "impairment spec, e.g. delay=50ms,loss=1%");
+  app.add_option("--qos", qos);
+  app.add_option("--history", history);
+  app.add_option("--count", count);
+  app.add_option("--rate", rate_hz);
+  app.add_option("--session", session);
+  app.add_option("--duration", duration_s);
+  app.add_option("--linger", linger_s);
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_signal);
+  try {
+    LinkOptions o;
+    o.domain_id = domain;
+    o.machine_id = machine_id;
+    o.transport = parse_transport(transport);
+    o.impairment = parse_impairment_spec(impair);
+    o.qos_file = qos;
+    o.setpoint_history = history;
+    if (role == "machine") return run_machine(o, duration_s);
+    if (role == "station") return run_station(o, count, rate_hz, session, linger_s);
+    std::fprintf(stderr, "unknown role '%s'\n", role.c_str());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "telemill_link_peer: %s\n", e.what());
+    return 2;
+  }
+}

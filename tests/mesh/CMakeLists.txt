@@ -1,0 +1,6 @@
+# Mesh stencils: STL reading and validation, scene files, exact distances,
+# remediation properties, and the FCL 0.7.0 behaviour the design relies on.
+telemill_add_gtest(test_mesh_convex SOURCES test_convex.cpp LIBS telemill::mesh LABELS mesh)
+telemill_add_gtest(test_mesh_stencil SOURCES test_stencil.cpp LIBS telemill::mesh LABELS mesh)
+telemill_add_gtest(test_mesh_properties SOURCES test_properties.cpp LIBS telemill::mesh LABELS mesh slow)
+telemill_add_gtest(test_mesh_analysis SOURCES test_analysis.cpp LIBS telemill::mesh LABELS mesh slow TIMEOUT 600)

@@ -1,0 +1,262 @@
+// The analysis step (VirtualToolModel: speed-limit, decollide, speed-limit)
+// running on mesh stencils: it must agree with the analytic scenes within
+// the mesh's chordal error, and on hard parts it must never penetrate by more
+// than 1 um (end points and swept moves) while the speed and acceleration
+// limits hold.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "telemill/core/analysis.hpp"
+#include "telemill/core/profile.hpp"
+#include "telemill/core/scenes.hpp"
+#include "telemill/core/speed_limit.hpp"
+#include "telemill/mesh/mesh_stencil.hpp"
+#include "test_parts.hpp"
+
+using namespace telemill;
+namespace tmm = telemill::mesh;
+
+namespace {
+
+constexpr double kPenetrationMm = 1e-3;
+constexpr double kLongTool_mm = 200.0;  // as tall as the analytic scenes' shank
+
+// A haptic point wandering near `centre` with pushes into whatever is there.
+class Wander {
+ public:
+  Wander(std::uint32_t seed, Eigen::Vector3d lo, Eigen::Vector3d hi, double speed_mm_step)
+      : rng_(seed), lo_(std::move(lo)), hi_(std::move(hi)), speed_(speed_mm_step) {
+    p_ = 0.5 * (lo_ + hi_);
+    p_.z() = hi_.z();
+    goal_ = pick();
+  }
+  MachinePoint next() {
+    if (u_(rng_) < 0.02) goal_ = pick();
+    const Eigen::Vector3d d = goal_ - p_;
+    const double n = d.norm();
+    if (n > 1e-12) p_ += d * (std::min(n, speed_) / n);
+    return MachinePoint(p_);
+  }
+
+ private:
+  Eigen::Vector3d pick() {
+    return lo_ + Eigen::Vector3d(u_(rng_), u_(rng_), u_(rng_)).cwiseProduct(hi_ - lo_);
+  }
+  std::mt19937 rng_;
+  std::uniform_real_distribution<double> u_{0.0, 1.0};
+  Eigen::Vector3d lo_, hi_, p_, goal_;
+  double speed_;
+};
+
+void expect_limits(const MachineProfile& prof, const std::vector<MachinePoint>& path, const std::string& what) {
+  const double T = prof.update_period_s();
+  const Eigen::Vector3d vmax = prof.max_speed_mm_s() * T * (1.0 + kLimitCheckRelTol);
+  const Eigen::Vector3d amax = prof.max_accel_mm_s2() * T * T * (1.0 + 1e-6);
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const Eigen::Vector3d d = path[k].v - path[k - 1].v;
+    for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(d[i]), vmax[i] + 1e-12) << what << " speed, step " << k;
+    if (k >= 2) {
+      const Eigen::Vector3d dd = d - (path[k - 1].v - path[k - 2].v);
+      for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(dd[i]), amax[i] + 1e-12) << what << " accel, step " << k;
+    }
+  }
+}
+
+struct Outcome {
+  std::vector<MachinePoint> path;
+  int collisions{0};
+};
+
+Outcome run(const VirtualToolModel& model, const MachinePoint& start, Wander w, int steps) {
+  VirtualTool vt;
+  vt.p_M = start;
+  Outcome o;
+  o.path.push_back(vt.p_M);
+  for (int k = 0; k < steps; ++k) {
+    const Status st = model.step(w.next(), model.profile().update_period_s(), vt);
+    EXPECT_EQ(st, Status::ok) << "step " << k;
+    if (st != Status::ok) break;
+    if (vt.has(kCollision)) ++o.collisions;
+    o.path.push_back(vt.p_M);
+  }
+  return o;
+}
+
+void expect_no_penetration(const tmm::MeshStencil& s, const std::vector<MachinePoint>& path, const std::string& what) {
+  const tmm::MeshStencil shrunk(s.bvh().triangles(), s.tool().eroded(kPenetrationMm), s.plane_z_mm() - kPenetrationMm,
+                                "shrunk");
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    ASSERT_FALSE(shrunk.collides(path[k])) << what << ": penetrates at step " << k << " " << path[k].v.transpose();
+    ASSERT_FALSE(shrunk.sweep_collides(path[k - 1], path[k])) << what << ": swept move " << k << " penetrates";
+  }
+}
+
+// Compares the remediation of two stencils on the moves an analysis run
+// makes: from each virtual-tool position of the analytic run, the next
+// speed-limited candidate is decollided by both.
+std::string fmt(const Eigen::Vector3d& v);
+double worst_disagreement(const MachineProfile& prof, const Stencil& analytic, const Stencil& mesh,
+                          const std::vector<MachinePoint>& path, const std::vector<MachinePoint>& haptic,
+                          int* contacts) {
+  const StepLimits lim = make_step_limits(prof.max_speed_mm_s(), prof.max_accel_mm_s2(), prof.update_period_s());
+  double worst = 0.0;
+  *contacts = 0;
+  for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+    const Eigen::Vector3d c1 = path[k].v + limit_speed(haptic[k].v - path[k].v, lim.max_step_mm, nullptr);
+    MachinePoint a, m;
+    EXPECT_EQ(analytic.nearest_free(path[k], MachinePoint(c1), a), Status::ok);
+    EXPECT_EQ(mesh.nearest_free(path[k], MachinePoint(c1), m), Status::ok) << k;
+    if (a.v != c1) ++*contacts;
+    const double d = distance(a, m);
+    if (d > worst) {
+      worst = d;
+      if (d > 1e-3) {
+        std::printf("k %zu from %s\n  c1 %s\n  analytic %s\n  mesh %s\n", k, fmt(path[k].v).c_str(), fmt(c1).c_str(),
+                    fmt(a.v).c_str(), fmt(m.v).c_str());
+      }
+    }
+  }
+  return worst;
+}
+
+std::string fmt(const Eigen::Vector3d& v) {
+  char b[128];
+  std::snprintf(b, sizeof b, "(%.17g, %.17g, %.17g)", v.x(), v.y(), v.z());
+  return b;
+}
+
+std::vector<MachinePoint> haptic_points(Wander w, int steps) {
+  std::vector<MachinePoint> h;
+  for (int k = 0; k < steps; ++k) h.push_back(w.next());
+  return h;
+}
+
+}  // namespace
+
+// Mesh versions of the analytic sphere bump (ball and flat end mill) give the
+// same remediation as the analytic scene within the chordal error.
+class BumpAgreement : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(BumpAgreement, MeshRemediationMatchesTheAnalyticOne) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  AnalyticSceneInfo info = analytic_scene_info(GetParam(), prof);
+  ASSERT_TRUE(info.has_sphere);
+  const auto analytic = make_analytic_scene(info);
+  const double R = info.sphere_radius_mm;
+  const tmm::TriangleMesh sphere = tmm::uv_sphere(info.sphere_centre_M.v, R, 180, 360);
+  const double chord = tmm::sphere_chordal_error(sphere, info.sphere_centre_M.v, R);
+  ToolShape tool = info.tool;
+  tool.length_mm = kLongTool_mm;
+  const auto mesh = std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{sphere}, tool, info.plane_z_mm,
+                                                       "mesh bump");
+  const VirtualToolModel a(prof, analytic, ContactModel::sliding);
+  const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+  const Eigen::Vector3d c = info.sphere_centre_M.v;
+  const Eigen::Vector3d span(R * 1.6, R * 1.6, R * 1.2);
+  const Wander w(99, c - span, Eigen::Vector3d(c + Eigen::Vector3d(span.x(), span.y(), R + 5.0)), 0.4);
+  const MachinePoint start(c.x(), c.y(), c.z() + R + 8.0);
+  const int steps = 2000;
+  const Outcome oa = run(a, start, w, steps);
+  ASSERT_EQ(oa.path.size(), static_cast<std::size_t>(steps) + 1);
+  int contacts = 0;
+  const double worst = worst_disagreement(prof, *analytic, *mesh, oa.path, haptic_points(w, steps), &contacts);
+  EXPECT_GT(contacts, 300) << "the trajectory must press on the bump";
+  // The mesh is inscribed in the sphere, so its configuration-space obstacle
+  // is within the chordal error of the analytic one; a projection onto it
+  // moves by about as much (more near the crease with the plane), plus the
+  // 20 nm skin the mesh remediation leaves.
+  EXPECT_LE(worst, 3.0 * chord + 1e-4) << "chordal error " << chord << " mm";
+  RecordProperty("chordal_error_mm", std::to_string(chord));
+  RecordProperty("worst_deviation_mm", std::to_string(worst));
+  std::printf("%s: chordal error %.3g mm, worst deviation %.3g mm over %d contacts\n", GetParam(), chord, worst,
+              contacts);
+  // The full analysis step on the mesh keeps the limits and never penetrates.
+  const Outcome om = run(m, start, w, steps);
+  EXPECT_GT(om.collisions, 300);
+  expect_limits(prof, om.path, GetParam());
+  expect_no_penetration(*mesh, om.path, GetParam());
+}
+
+INSTANTIATE_TEST_SUITE_P(Mesh, BumpAgreement, ::testing::Values("bump-ball", "bump-flat"));
+
+TEST(ThinWallAgreement, MeshWallStopsLikeTheAnalyticWall) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const AnalyticSceneInfo info = analytic_scene_info("thin-wall", prof);
+  ASSERT_TRUE(info.has_wall);
+  const auto analytic = make_analytic_scene(info);
+  ToolShape tool = info.tool;
+  tool.length_mm = kLongTool_mm;
+  const auto mesh = std::make_shared<tmm::MeshStencil>(
+      std::vector<tmm::TriangleMesh>{tmm::box_mesh(info.wall_min_M.v, info.wall_max_M.v)}, tool, info.plane_z_mm,
+      "mesh wall");
+  const VirtualToolModel a(prof, analytic, ContactModel::sliding);
+  const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+  const Eigen::Vector3d lo = info.wall_min_M.v, hi = info.wall_max_M.v;
+  // Back and forth across the wall, below its top: one step (0.6 mm) is more
+  // than the wall's configuration-space thickness (0.4 mm).
+  const Wander w(5, Eigen::Vector3d(lo.x() - 6.0, lo.y() + 2.0, info.plane_z_mm),
+                 Eigen::Vector3d(hi.x() + 6.0, hi.y() - 2.0, hi.z() - 1.0), 0.8);
+  const MachinePoint start(lo.x() - 3.0, 0.5 * (lo.y() + hi.y()), hi.z() - 2.0);
+  const int steps = 2000;
+  const Outcome oa = run(a, start, w, steps);
+  ASSERT_EQ(oa.path.size(), static_cast<std::size_t>(steps) + 1);
+  int contacts = 0;
+  const double worst = worst_disagreement(prof, *analytic, *mesh, oa.path, haptic_points(w, steps), &contacts);
+  EXPECT_GT(contacts, 100);
+  // A box is exact as a mesh: only the skin differs.
+  EXPECT_LE(worst, 1e-4);
+  const Outcome om = run(m, start, w, steps);
+  EXPECT_GT(om.collisions, 100);
+  for (const auto& p : om.path) ASSERT_LT(p.x(), lo.x()) << "crossed the wall";
+  expect_limits(prof, om.path, "thin wall");
+  expect_no_penetration(*mesh, om.path, "thin wall");
+}
+
+// Hard parts, three tools, the full analysis step.
+class HardParts : public ::testing::TestWithParam<int> {};
+
+TEST_P(HardParts, NeverPenetratesAndKeepsTheLimits) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+  std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
+                                            tmm::testing::v_corner()};
+  auto part = parts[static_cast<std::size_t>(GetParam())];
+  for (auto& b : part.bodies) {
+    for (auto& v : b.vertices) v += base;
+  }
+  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
+                               ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
+    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), part.name);
+    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+    const Wander w(17u + static_cast<std::uint32_t>(GetParam()), part.lo + base, part.hi + base, 0.5);
+    const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
+    const Outcome o = run(m, start, w, 4000);
+    EXPECT_GT(o.collisions, 200) << part.name;
+    expect_limits(prof, o.path, part.name);
+    expect_no_penetration(*mesh, o.path, part.name);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mesh, HardParts, ::testing::Values(0, 1, 2));
+
+// A part of a million triangles, generated here.
+TEST(MillionTriangles, NeverPenetratesAndKeepsTheLimits) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+  auto part = tmm::testing::big_wavy();
+  for (auto& v : part.bodies[0].vertices) v += base;
+  ASSERT_GE(part.bodies[0].size(), 1'000'000u);
+  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0}}) {
+    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), part.name);
+    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+    const Wander w(3, part.lo + base, part.hi + base, 0.5);
+    const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
+    const Outcome o = run(m, start, w, 3000);
+    EXPECT_GT(o.collisions, 300);
+    expect_limits(prof, o.path, part.name);
+    expect_no_penetration(*mesh, o.path, part.name);
+  }
+}

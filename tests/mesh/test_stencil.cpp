@@ -1,0 +1,82 @@
+// Mesh stencil queries and remediation on fixed parts.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "telemill/mesh/mesh_stencil.hpp"
+#include "test_parts.hpp"
+
+using telemill::MachinePoint;
+using telemill::Status;
+using telemill::ToolKind;
+using telemill::ToolShape;
+namespace tmm = telemill::mesh;
+
+namespace {
+ToolShape ball(double r = 1.5, double len = 25.0) { return {ToolKind::ball, r, 0.0, len}; }
+ToolShape flat(double r = 1.5, double len = 25.0) { return {ToolKind::flat, r, 0.0, len}; }
+}  // namespace
+
+TEST(MeshStencil, BallOnBoxTopAndSides) {
+  tmm::MeshStencil s({tmm::box_mesh({-5, -5, 0}, {5, 5, 4})}, ball(), -100.0, "box");
+  EXPECT_FALSE(s.collides(MachinePoint(0, 0, 4.001)));
+  EXPECT_TRUE(s.collides(MachinePoint(0, 0, 3.999)));
+  EXPECT_FALSE(s.collides(MachinePoint(6.501, 0, 1)));
+  EXPECT_TRUE(s.collides(MachinePoint(6.499, 0, 1)));
+  EXPECT_TRUE(s.collides(MachinePoint(0, 0, 1)));  // tool wholly... its shank crosses the top
+  EXPECT_NEAR(s.clearance_mm(MachinePoint(0, 0, 5), 10.0), 1.0, 1e-9);
+  // The shank: beside the box, tip below its top, 1.49 mm from the side.
+  EXPECT_TRUE(s.collides(MachinePoint(6.49, 0, -3)));
+  EXPECT_FALSE(s.collides(MachinePoint(6.51, 0, -3)));
+}
+
+TEST(MeshStencil, InsideASolidIsColliding) {
+  tmm::MeshStencil s({tmm::box_mesh({-50, -50, 0}, {50, 50, 80})}, ball(1.0, 5.0), -100.0, "big box");
+  EXPECT_TRUE(s.collides(MachinePoint(0, 0, 10)));  // touches no face
+  EXPECT_FALSE(s.collides(MachinePoint(0, 0, 81)));
+  EXPECT_TRUE(s.sweep_collides(MachinePoint(0, 0, 10), MachinePoint(0, 0, 11)));
+}
+
+TEST(MeshStencil, SweepCatchesAThinWallBetweenFreeEnds) {
+  const auto part = tmm::testing::thin_wall();
+  for (const auto& tool : {ball(), flat()}) {
+    tmm::MeshStencil s(part.bodies, tool, -100.0, "wall");
+    const MachinePoint a(0, -3, 2), b(0, 3, 2);
+    EXPECT_FALSE(s.collides(a));
+    EXPECT_FALSE(s.collides(b));
+    EXPECT_TRUE(s.sweep_collides(a, b));
+    MachinePoint out;
+    ASSERT_EQ(s.nearest_free(a, b, out), Status::ok);
+    EXPECT_LT(out.y(), -1.7 + 1e-3);  // stopped on the near side of the wall
+    EXPECT_FALSE(s.collides(out));
+    EXPECT_FALSE(s.sweep_collides(a, out));
+  }
+}
+
+TEST(MeshStencil, SlidesAlongAFaceToTheNearestFreePoint) {
+  tmm::MeshStencil s({tmm::box_mesh({-10, -10, 0}, {10, 10, 4})}, flat(), -100.0, "box");
+  MachinePoint out;
+  ASSERT_EQ(s.nearest_free(MachinePoint(0, 0, 4.5), MachinePoint(1, 0.5, 3.0), out), Status::ok);
+  EXPECT_NEAR(out.x(), 1.0, 1e-6);
+  EXPECT_NEAR(out.y(), 0.5, 1e-6);
+  EXPECT_NEAR(out.z(), 4.0, 1e-4);
+  EXPECT_GE(out.z(), 4.0);
+}
+
+TEST(MeshStencil, PlaneStopsTheTip) {
+  tmm::MeshStencil s({tmm::box_mesh({-1, -1, 0}, {1, 1, 1})}, ball(), 0.0, "plane");
+  MachinePoint out;
+  ASSERT_EQ(s.nearest_free(MachinePoint(10, 0, 1), MachinePoint(11, 0, -1), out), Status::ok);
+  EXPECT_NEAR(out.x(), 11.0, 1e-9);
+  EXPECT_NEAR(out.z(), 0.0, 1e-4);
+  EXPECT_TRUE(s.collides(MachinePoint(10, 0, -0.01)));
+}
+
+TEST(MeshStencil, BadInputs) {
+  tmm::MeshStencil s({tmm::box_mesh({-1, -1, 0}, {1, 1, 1})}, ball(), 0.0, "box");
+  MachinePoint out(7, 7, 7);
+  EXPECT_EQ(s.nearest_free(MachinePoint(NAN, 0, 5), MachinePoint(0, 0, 5), out), Status::non_finite_input);
+  EXPECT_EQ(s.nearest_free(MachinePoint(0, 0, 0.5), MachinePoint(0, 0, 5), out), Status::infeasible);
+  EXPECT_EQ(out, MachinePoint(7, 7, 7));
+  EXPECT_TRUE(s.collides(MachinePoint(0, INFINITY, 5)));
+}

@@ -1,0 +1,20 @@
+# Operator-station tests. Closed-loop runs use the lock-step clock, so they
+# are deterministic and fast; nothing here depends on real-time timing.
+set(OS_LIBS telemill_station_setup telemill::operator_station telemill::core)
+
+telemill_add_gtest(test_os_primitives SOURCES test_primitives.cpp LIBS ${OS_LIBS} LABELS operator_station)
+telemill_add_gtest(test_os_replay SOURCES test_replay.cpp LIBS ${OS_LIBS} LABELS operator_station)
+telemill_add_gtest(test_os_closed_loop SOURCES test_closed_loop.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
+  LABELS operator_station slow TIMEOUT 600)
+telemill_add_gtest(test_os_contact SOURCES test_contact.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
+  LABELS operator_station)
+telemill_add_gtest(test_os_determinism SOURCES test_determinism.cpp LIBS ${OS_LIBS} LABELS operator_station)
+telemill_add_gtest(test_os_faults SOURCES test_faults.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
+  LABELS operator_station)
+telemill_add_gtest(test_os_alloc SOURCES test_alloc.cpp LIBS ${OS_LIBS} LABELS operator_station)
+telemill_add_gtest(test_os_plot SOURCES test_plot.cpp LIBS ${OS_LIBS} telemill::plot LABELS operator_station)
+target_compile_definitions(test_os_replay PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+target_compile_definitions(test_os_determinism PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+target_compile_definitions(test_os_faults PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+target_compile_definitions(test_os_alloc PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+target_compile_definitions(test_os_plot PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
