@@ -40,6 +40,14 @@ target_include_directories(telemill_machine_app PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(telemill_machine_app PUBLIC telemill::machine_core telemill::machine_sim
   PRIVATE telemill::options Threads::Threads nlohmann_json::nlohmann_json)
 
+# Under the fuzz build, give libFuzzer coverage of the code it is fuzzing
+# (the sanitizer runtime linked into every program of that build provides
+# the coverage callbacks).
+if(TELEMILL_FUZZ)
+  target_compile_options(telemill_machine_core PRIVATE -fsanitize=fuzzer-no-link)
+  target_compile_options(telemill_machine_sim PRIVATE -fsanitize=fuzzer-no-link)
+endif()
+
 add_executable(machine_site main.cpp)
 target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::options
   CLI11::CLI11 spdlog::spdlog Threads::Threads)

@@ -39,6 +39,9 @@ SimulatedOperatorDevice::SimulatedOperatorDevice(const Clock& clock, const Devic
   require_positive(dyn.coulomb_v_eps_mm_s, "device.coulomb_v_eps_mm_s");
   require_non_negative(dyn.viscous_n_s_per_m, "device.viscous_n_s_per_m");
   require_positive(dyn.substep_s, "device.substep_s");
+  require_non_negative(dyn.position_resolution_mm, "device.position_resolution_mm");
+  require_non_negative(hand.tremor_amplitude_mm, "hand.tremor_amplitude_mm");
+  require_positive(hand.tremor_hz, "hand.tremor_hz");
   if (path_.knots().empty()) throw std::invalid_argument("simulated operator: empty hand path");
   x_m_ = path_.knots().front().p_H.v * 1e-3;
 }
@@ -61,6 +64,16 @@ void SimulatedOperatorDevice::integrate_to(double t_s) noexcept {
     HapticPoint target_H;
     HapticVec target_v_H;
     path_.sample(script_t_s_, target_H, target_v_H);
+    if (hand_.tremor_amplitude_mm > 0.0) {
+      // Tremor: two components (f and 2.37 f) on every axis, phase-shifted per axis.
+      const double w = 2.0 * M_PI * hand_.tremor_hz;
+      for (int i = 0; i < 3; ++i) {
+        const double ph = 1.7 * i;
+        const double a = hand_.tremor_amplitude_mm;
+        target_H.v[i] += a * (std::sin(w * script_t_s_ + ph) + 0.4 * std::sin(2.37 * w * script_t_s_ + 2.0 * ph));
+        target_v_H.v[i] += a * w * (std::cos(w * script_t_s_ + ph) + 0.4 * 2.37 * std::cos(2.37 * w * script_t_s_ + 2.0 * ph));
+      }
+    }
     // Hand: spring-damper toward the scripted target, saturating.
     Eigen::Vector3d f_hand = hand_.stiffness_n_per_m * (target_H.v * 1e-3 - x_m_) +
                              hand_.damping_n_s_per_m * (target_v_H.v * 1e-3 - v_m_s_);
@@ -100,7 +113,12 @@ Status SimulatedOperatorDevice::backend_read(MonoTime now, DeviceSample& out) no
     t0_ = now;
   }
   integrate_to(to_seconds(now - t0_));
-  out.p_H = HapticPoint(Eigen::Vector3d(x_m_ * 1e3));
+  Eigen::Vector3d p_mm = x_m_ * 1e3;
+  if (dyn_.position_resolution_mm > 0.0) {
+    const double q = dyn_.position_resolution_mm;
+    for (int i = 0; i < 3; ++i) p_mm[i] = std::round(p_mm[i] / q) * q;  // encoder counts
+  }
+  out.p_H = HapticPoint(p_mm);
   out.v_H = HapticVec(Eigen::Vector3d(v_m_s_ * 1e3));
   out.t = now;
   out.button = false;

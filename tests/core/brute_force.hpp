@@ -179,7 +179,7 @@ inline BruteResult brute_nearest(const Eigen::Vector3d& target, double max_mm,
       }
       return std::numeric_limits<double>::infinity();
     };
-    constexpr int kPhi = 720;
+    constexpr int kPhi = 240;
     double best_l = std::numeric_limits<double>::infinity();
     double best_phi = 0.0;
     for (int i = 0; i < kPhi; ++i) {

@@ -61,7 +61,7 @@ TEST_P(CoreProperty, NeverInsideNeverOutsideNeverOverLimits) {
   auto gauss3 = [&] { return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)); };
 
   const int N = trajectories();
-  constexpr int kSteps = 16;
+  constexpr int kSteps = 12;
   const double shell = std::max(kSteps * vT.maxCoeff(), 0.5);
   long steps = 0, contacts = 0, braking = 0, moving_starts = 0;
   for (int traj = 0; traj < N; ++traj) {

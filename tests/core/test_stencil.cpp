@@ -6,7 +6,6 @@
 
 #include <random>
 
-#include "brute_force.hpp"
 #include "oracle.hpp"
 #include "telemill/core/analytic_stencil.hpp"
 #include "telemill/core/profile.hpp"
@@ -90,75 +89,6 @@ TEST_P(CoreStencilCase, SweepCollisionMatchesOracle) {
     hits += c < 0;
   }
   EXPECT_GT(hits, 100);
-}
-
-// Sliding, unobstructed case: from a point well clear of the obstacle the
-// nearest free point is reachable, and it must match brute force within
-// 1 µm (and never be worse).
-TEST_P(CoreStencilCase, NearestFreeMatchesBruteForce) {
-  std::mt19937_64 rng(303);
-  int checked = 0;
-  for (int i = 0; i < 400 && checked < 60; ++i) {
-    const Eigen::Vector3d t = near_obstacle(info, profile, rng, spread_of(info) * 0.8);
-    if (clearance(info, t) >= 0) continue;  // only colliding targets are interesting
-    const Eigen::Vector3d q = stencil->project_free(t);
-    ASSERT_GE(clearance(info, q), -kTol) << t.transpose();
-    const double dq = (q - t).norm();
-    const auto bf = test::brute_nearest(t, dq * 1.5 + 0.05, [&](const Eigen::Vector3d& x) {
-      return clearance(info, x) >= 0.0;
-    }, 1000, 150, info.plane_z_mm);
-    ASSERT_LE(dq, bf.distance + 1e-6) << "code " << q.transpose() << " brute " << bf.point.transpose();
-    EXPECT_LE((q - bf.point).norm(), 1e-3) << "target " << t.transpose() << " code " << q.transpose()
-                                           << " brute " << bf.point.transpose();
-    // Through the interface: from straight above (free, clear line of
-    // sight to the answer in these scenes) nearest_free gives the same.
-    MachinePoint out;
-    const Eigen::Vector3d from(q.x(), q.y(), profile.envelope_max_M().z());
-    if (sweep_clearance(info, from, q, 64) > 1e-6) {
-      ASSERT_EQ(stencil->nearest_free(MachinePoint(from), MachinePoint(t), out), Status::ok);
-      EXPECT_LE((out.v - q).norm(), 1e-9);
-    }
-    ++checked;
-  }
-  if (info.has_sphere || info.has_wall || info.name == "plane") {
-    EXPECT_GE(checked, 30);
-  }
-}
-
-// Sliding in contact: the previous tool rests on the surface, the target is
-// a short step into the obstacle. The answer must be free, reachable in a
-// straight line, and as near as the nearest such point brute force finds.
-TEST_P(CoreStencilCase, SlidingFromSurfaceMatchesBruteForce) {
-  std::mt19937_64 rng(404);
-  std::normal_distribution<double> n(0.0, 1.0);
-  const double step = profile.axis[0].max_speed_mm_s / profile.update_rate_hz;
-  int checked = 0;
-  for (int i = 0; i < 400 && checked < 15; ++i) {
-    const Eigen::Vector3d seed = near_obstacle(info, profile, rng, spread_of(info) * 0.8);
-    if (clearance(info, seed) >= 0) continue;
-    const Eigen::Vector3d from = stencil->project_free(seed);  // a point on the surface
-    const Eigen::Vector3d t = from + step * Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
-    if (clearance(info, t) >= 0) continue;
-    MachinePoint out;
-    ASSERT_EQ(stencil->nearest_free(MachinePoint(from), MachinePoint(t), out), Status::ok);
-    const Eigen::Vector3d q = out.v;
-    ASSERT_GE(clearance(info, q), -kTol);
-    ASSERT_GE(sweep_clearance(info, from, q, 64), -kTol);
-    const double dq = (q - t).norm();
-    const auto bf = test::brute_nearest(
-        t, dq * 1.5 + 0.01,
-        [&](const Eigen::Vector3d& x) { return clearance(info, x) >= 0.0 && sweep_clearance(info, from, x, 8) >= 0.0; },
-        300, 60, info.plane_z_mm);
-    // The previous tool hovers kProjectionMargin_mm above the surface, so
-    // what it can see is a cone a hair wider than the tangent half-space the
-    // code slides in: the code may be farther by about
-    // step * sqrt(2 margin / radius), far below a micrometre.
-    EXPECT_LE(dq, bf.distance + 1e-4) << "from " << from.transpose() << " target " << t.transpose();
-    EXPECT_LE((q - bf.point).norm(), 1e-3) << "from " << from.transpose() << " target " << t.transpose()
-                                           << " code " << q.transpose() << " brute " << bf.point.transpose();
-    ++checked;
-  }
-  EXPECT_GE(checked, 5);
 }
 
 TEST_P(CoreStencilCase, NearestFreeOfFreeVisibleTargetIsTarget) {

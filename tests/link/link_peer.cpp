@@ -19,6 +19,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "telemill/link/cli.hpp"
 #include "telemill/link/machine_link.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/link/station_link.hpp"
@@ -151,18 +152,12 @@ int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::
 
 int main(int argc, char** argv) {
   CLI::App app{"telemill link test peer"};
-  std::string role, transport = "udp", impair, qos;
-  int domain = 0;
-  std::uint32_t machine_id = 1, history = 8;
+  std::string role;
+  LinkFlags flags;
   std::uint64_t count = 1000, session = 1;
   double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0;
   app.add_option("--role", role, "machine | station")->required();
-  app.add_option("--domain", domain)->required();
-  app.add_option("--machine-id", machine_id);
-  app.add_option("--transport", transport);
-  app.add_option("--impair", impair, "impairment spec, e.g. delay=50ms,loss=1%");
-  app.add_option("--qos", qos);
-  app.add_option("--history", history);
+  add_link_flags(app, flags);
   app.add_option("--count", count);
   app.add_option("--rate", rate_hz);
   app.add_option("--session", session);
@@ -172,13 +167,7 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
   try {
-    LinkOptions o;
-    o.domain_id = domain;
-    o.machine_id = machine_id;
-    o.transport = parse_transport(transport);
-    o.impairment = parse_impairment_spec(impair);
-    o.qos_file = qos;
-    o.setpoint_history = history;
+    const LinkOptions o = to_options(flags);
     if (role == "machine") return run_machine(o, duration_s);
     if (role == "station") return run_station(o, count, rate_hz, session, linger_s);
     std::fprintf(stderr, "unknown role '%s'\n", role.c_str());

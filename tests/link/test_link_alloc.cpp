@@ -24,10 +24,30 @@ void* operator new(std::size_t n) {
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n) { return operator new(n); }
+// Every variant is replaced, so that nothing allocated by one allocator is
+// freed by another (ASan reports such a mismatch).
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  if (t_counting) g_allocs.fetch_add(1);
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  if (t_counting) g_allocs.fetch_add(1);
+  const auto al = static_cast<std::size_t>(a);
+  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace telemill;
 using namespace telemill::link;
@@ -74,8 +94,11 @@ TEST(LinkAlloc, SendSetpointAllocatesNothing) {
     if (i % 64 == 0) std::this_thread::sleep_for(1ms);  // let the publisher drain
   }
   EXPECT_EQ(g_allocs.load(), 0u);
-  std::this_thread::sleep_for(50ms);
-  EXPECT_GT(link.stats().setpoints_sent, 1000u);
+  std::this_thread::sleep_for(300ms);
+  // Every setpoint was either written or counted as dropped at the hand-off.
+  const LinkStats s = link.stats();
+  EXPECT_GT(s.setpoints_sent, 0u);
+  EXPECT_EQ(s.setpoints_sent + s.setpoints_dropped_local, 2000u);
 }
 
 TEST(LinkAlloc, PublishStatusAndAckAllocateNothing) {

@@ -2,6 +2,7 @@ set(MS_LIBS telemill::machine_app telemill::machine_sim telemill::machine_core t
 
 telemill_add_gtest(test_machine_site
   SOURCES test_validation.cpp test_commands.cpp test_watchdog.cpp test_stepper.cpp test_app.cpp
+    test_virtual_tool.cpp
   LIBS ${MS_LIBS}
   LABELS machine_site)
 
@@ -17,3 +18,20 @@ telemill_add_gtest(test_machine_site_alloc
   SOURCES test_alloc.cpp
   LIBS ${MS_LIBS}
   LABELS machine_site)
+
+# The binary end to end: replay the shipped CSV square in real time; the
+# summary must show every setpoint executed and nothing lost or refused.
+add_test(NAME machine_site.replay_csv
+  COMMAND ${CMAKE_COMMAND}
+    -DBIN=$<TARGET_FILE:machine_site>
+    -DCSV=${CMAKE_CURRENT_SOURCE_DIR}/data/sherline_square.csv
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/replay_summary.json
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/replay_check.cmake)
+set_tests_properties(machine_site.replay_csv PROPERTIES LABELS "machine_site;realtime" TIMEOUT 120)
+
+# Bad input is a clear error and a non-zero exit.
+add_test(NAME machine_site.unknown_profile COMMAND machine_site --profile no-such-mill --duration 0.1)
+set_tests_properties(machine_site.unknown_profile PROPERTIES LABELS machine_site
+  WILL_FAIL TRUE)
+add_test(NAME machine_site.bad_latency COMMAND machine_site --playout-latency 3x --duration 0.1)
+set_tests_properties(machine_site.bad_latency PROPERTIES LABELS machine_site WILL_FAIL TRUE)

@@ -67,10 +67,15 @@ Outcome run_trial(const MachineProfile& profile, const StreamSpec& spec, bool co
   const ReferencePath ref(sps, d.front().rx, tr.latency_s);
   std::array<double, 3> step_mm{};
   for (int i = 0; i < 3; ++i) step_mm[static_cast<std::size_t>(i)] = 1.0 / h.sim().axis(i).steps_per_mm();
-  // One step plus the motor's following error (docs/proxy-bound.md).
+  // One step, plus the step generator's chord across a setpoint inside one
+  // servo period (a_max T T_s / 4), plus the motor's following error
+  // (docs/proxy-bound.md).
   std::array<double, 3> bound{};
+  const double servo_s = to_seconds(h.period());
   for (std::size_t i = 0; i < 3; ++i) {
-    bound[i] = 1.0 + following_error_steps(h.sim().config().axis[i], spec.a_max[i], spec.period_s);
+    const StepperAxisParams& a = h.sim().config().axis[i];
+    const double chord_steps = spec.a_max[i] * spec.period_s * servo_s / 4.0 * a.steps_per_mm();
+    bound[i] = 1.0 + chord_steps + following_error_steps(a, spec.a_max[i], spec.period_s);
   }
   Outcome out;
   std::array<MonoTime, 3> last_slew{MonoTime{INT64_MIN / 2}, MonoTime{INT64_MIN / 2}, MonoTime{INT64_MIN / 2}};
@@ -129,9 +134,9 @@ void check_followed(const MachineProfile& p, double duration_s, int trials, bool
               comp ? "on" : "off (half the gap subtracted)", worst, trials);
 }
 
-TEST(ProxyContract, SherlineFollowsFeasibleStreams) { check_followed(sherline(), 8.0, 12, true); }
+TEST(ProxyContract, SherlineFollowsFeasibleStreams) { check_followed(sherline(), 8.0, 16, true); }
 TEST(ProxyContract, SherlineWithoutCompensationWithinBacklash) { check_followed(sherline(), 8.0, 6, false); }
-TEST(ProxyContract, RouterFollowsFeasibleStreams) { check_followed(router(), 4.0, 8, true); }
+TEST(ProxyContract, RouterFollowsFeasibleStreams) { check_followed(router(), 4.0, 12, true); }
 TEST(ProxyContract, RouterWithoutCompensationWithinBacklash) { check_followed(router(), 4.0, 4, false); }
 
 TEST(ProxyContract, LimitsAboveTheMachinesCapabilityLoseSteps) {

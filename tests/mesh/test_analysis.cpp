@@ -5,6 +5,9 @@
 // limits hold.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
+#include <functional>
 #include <random>
 
 #include "telemill/core/analysis.hpp"
@@ -95,35 +98,62 @@ void expect_no_penetration(const tmm::MeshStencil& s, const std::vector<MachineP
 // Compares the remediation of two stencils on the moves an analysis run
 // makes: from each virtual-tool position of the analytic run, the next
 // speed-limited candidate is decollided by both.
-std::string fmt(const Eigen::Vector3d& v);
-double worst_disagreement(const MachineProfile& prof, const Stencil& analytic, const Stencil& mesh,
-                          const std::vector<MachinePoint>& path, const std::vector<MachinePoint>& haptic,
-                          int* contacts) {
+// True clearance of the tool (a capsule or a cylinder standing on its tip,
+// kLongTool_mm tall) from the analytic sphere, in the tool's own space.
+double sphere_clearance(const AnalyticSceneInfo& s, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d c = s.sphere_centre_M.v;
+  const double r = s.tool.radius_mm;
+  if (s.tool.kind == ToolKind::ball) {
+    const double z0 = p.z() + r;
+    const double zc = std::clamp(c.z(), z0, z0 + kLongTool_mm - r);
+    return (c - Eigen::Vector3d(p.x(), p.y(), zc)).norm() - r - s.sphere_radius_mm;
+  }
+  const Eigen::Vector2d d(c.x() - p.x(), c.y() - p.y());
+  const double dn = d.norm();
+  const Eigen::Vector2d q = dn > r ? Eigen::Vector2d(Eigen::Vector2d(p.x(), p.y()) + d * (r / dn)) : Eigen::Vector2d(c.x(), c.y());
+  const double zq = std::clamp(c.z(), p.z(), p.z() + kLongTool_mm);
+  return (c - Eigen::Vector3d(q.x(), q.y(), zq)).norm() - s.sphere_radius_mm;
+}
+
+struct Agreement {
+  int contacts{0};
+  double worst_excess_mm{0.0};      // how much farther from the target the mesh leaves the tool
+  double worst_penetration_mm{0.0};  // into the true (analytic) obstacle
+  double median_offset_mm{0.0};      // between the two answers
+};
+
+// Compares the remediation of two stencils on the moves an analysis run
+// makes: from each virtual-tool position of the analytic run, the next
+// speed-limited candidate is decollided by both. The mesh answer must be
+// about as near the target as the analytic one (never farther by more than
+// the tolerance) and must not enter the true obstacle by more than it.
+Agreement compare(const MachineProfile& prof, const Stencil& analytic, const Stencil& mesh,
+                  const std::vector<MachinePoint>& path, const std::vector<MachinePoint>& haptic,
+                  const std::function<double(const Eigen::Vector3d&)>& true_clearance) {
   const StepLimits lim = make_step_limits(prof.max_speed_mm_s(), prof.max_accel_mm_s2(), prof.update_period_s());
-  double worst = 0.0;
-  *contacts = 0;
+  Agreement g;
+  std::vector<double> offsets;
   for (std::size_t k = 0; k + 1 < path.size(); ++k) {
     const Eigen::Vector3d c1 = path[k].v + limit_speed(haptic[k].v - path[k].v, lim.max_step_mm, nullptr);
     MachinePoint a, m;
     EXPECT_EQ(analytic.nearest_free(path[k], MachinePoint(c1), a), Status::ok);
     EXPECT_EQ(mesh.nearest_free(path[k], MachinePoint(c1), m), Status::ok) << k;
-    if (a.v != c1) ++*contacts;
-    const double d = distance(a, m);
-    if (d > worst) {
-      worst = d;
-      if (d > 1e-3) {
-        std::printf("k %zu from %s\n  c1 %s\n  analytic %s\n  mesh %s\n", k, fmt(path[k].v).c_str(), fmt(c1).c_str(),
-                    fmt(a.v).c_str(), fmt(m.v).c_str());
-      }
+    if (a.v == c1) continue;
+    ++g.contacts;
+    const double excess = (m.v - c1).norm() - (a.v - c1).norm();
+    g.worst_excess_mm = std::max(g.worst_excess_mm, excess);
+    if (excess > 0.01 && std::getenv("MESH_DEBUG")) {
+      std::printf("MeshStencil from(%.17g, %.17g, %.17g), c1(%.17g, %.17g, %.17g); analytic %.17g %.17g %.17g mesh %.17g %.17g %.17g\n",
+                  path[k].x(), path[k].y(), path[k].z(), c1.x(), c1.y(), c1.z(), a.x(), a.y(), a.z(), m.x(), m.y(), m.z());
     }
+    g.worst_penetration_mm = std::max(g.worst_penetration_mm, -true_clearance(m.v));
+    offsets.push_back(distance(a, m));
   }
-  return worst;
-}
-
-std::string fmt(const Eigen::Vector3d& v) {
-  char b[128];
-  std::snprintf(b, sizeof b, "(%.17g, %.17g, %.17g)", v.x(), v.y(), v.z());
-  return b;
+  if (!offsets.empty()) {
+    std::nth_element(offsets.begin(), offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2), offsets.end());
+    g.median_offset_mm = offsets[offsets.size() / 2];
+  }
+  return g;
 }
 
 std::vector<MachinePoint> haptic_points(Wander w, int steps) {
@@ -159,18 +189,17 @@ TEST_P(BumpAgreement, MeshRemediationMatchesTheAnalyticOne) {
   const int steps = 2000;
   const Outcome oa = run(a, start, w, steps);
   ASSERT_EQ(oa.path.size(), static_cast<std::size_t>(steps) + 1);
-  int contacts = 0;
-  const double worst = worst_disagreement(prof, *analytic, *mesh, oa.path, haptic_points(w, steps), &contacts);
-  EXPECT_GT(contacts, 300) << "the trajectory must press on the bump";
+  const Agreement g = compare(prof, *analytic, *mesh, oa.path, haptic_points(w, steps),
+                              [&](const Eigen::Vector3d& p) { return sphere_clearance(info, p); });
+  EXPECT_GT(g.contacts, 300) << "the trajectory must press on the bump";
   // The mesh is inscribed in the sphere, so its configuration-space obstacle
-  // is within the chordal error of the analytic one; a projection onto it
-  // moves by about as much (more near the crease with the plane), plus the
-  // 20 nm skin the mesh remediation leaves.
-  EXPECT_LE(worst, 3.0 * chord + 1e-4) << "chordal error " << chord << " mm";
-  RecordProperty("chordal_error_mm", std::to_string(chord));
-  RecordProperty("worst_deviation_mm", std::to_string(worst));
-  std::printf("%s: chordal error %.3g mm, worst deviation %.3g mm over %d contacts\n", GetParam(), chord, worst,
-              contacts);
+  // lies within the chordal error inside the analytic one.
+  const double tol = chord + 1e-4;  // plus the 20 nm skin and the lift that clears a chord
+  EXPECT_LE(g.worst_excess_mm, tol) << "chordal error " << chord << " mm";
+  EXPECT_LE(g.worst_penetration_mm, chord + 1e-6);
+  std::printf("%s: chordal error %.3g mm; over %d contacts: worst excess distance %.3g mm, worst penetration of "
+              "the true sphere %.3g mm, median offset from the analytic answer %.3g mm\n",
+              GetParam(), chord, g.contacts, g.worst_excess_mm, g.worst_penetration_mm, g.median_offset_mm);
   // The full analysis step on the mesh keeps the limits and never penetrates.
   const Outcome om = run(m, start, w, steps);
   EXPECT_GT(om.collisions, 300);
@@ -201,11 +230,20 @@ TEST(ThinWallAgreement, MeshWallStopsLikeTheAnalyticWall) {
   const int steps = 2000;
   const Outcome oa = run(a, start, w, steps);
   ASSERT_EQ(oa.path.size(), static_cast<std::size_t>(steps) + 1);
-  int contacts = 0;
-  const double worst = worst_disagreement(prof, *analytic, *mesh, oa.path, haptic_points(w, steps), &contacts);
-  EXPECT_GT(contacts, 100);
+  const Eigen::Vector3d wlo = info.wall_min_M.v, whi = info.wall_max_M.v;
+  const double r = info.tool.radius_mm;
+  const Agreement g = compare(prof, *analytic, *mesh, oa.path, haptic_points(w, steps), [&](const Eigen::Vector3d& p) {
+    // Capsule from p + r up, against the box.
+    const double dx = std::max({wlo.x() - p.x(), 0.0, p.x() - whi.x()});
+    const double dy = std::max({wlo.y() - p.y(), 0.0, p.y() - whi.y()});
+    const double dz = std::max(0.0, p.z() + r - whi.z());
+    return std::sqrt(dx * dx + dy * dy + dz * dz) - r;
+  });
+  EXPECT_GT(g.contacts, 100);
   // A box is exact as a mesh: only the skin differs.
-  EXPECT_LE(worst, 1e-4);
+  EXPECT_LE(g.worst_excess_mm, 1e-4);
+  EXPECT_LE(g.worst_penetration_mm, 1e-6);
+  EXPECT_LE(g.median_offset_mm, 1e-4);
   const Outcome om = run(m, start, w, steps);
   EXPECT_GT(om.collisions, 100);
   for (const auto& p : om.path) ASSERT_LT(p.x(), lo.x()) << "crossed the wall";

@@ -5,7 +5,7 @@ set(OS_LIBS telemill_station_setup telemill::operator_station telemill::core)
 telemill_add_gtest(test_os_primitives SOURCES test_primitives.cpp LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_replay SOURCES test_replay.cpp LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_closed_loop SOURCES test_closed_loop.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
-  LABELS operator_station slow TIMEOUT 600)
+  LABELS operator_station TIMEOUT 600)
 telemill_add_gtest(test_os_contact SOURCES test_contact.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
   LABELS operator_station)
 telemill_add_gtest(test_os_determinism SOURCES test_determinism.cpp LIBS ${OS_LIBS} LABELS operator_station)

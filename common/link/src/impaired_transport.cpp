@@ -1,5 +1,7 @@
 #include "telemill/link/impaired_transport.hpp"
 
+#include <sys/prctl.h>
+
 #include <chrono>
 
 #include <fastdds/rtps/network/SenderResource.h>
@@ -92,6 +94,8 @@ void LinkImpairment::on_receive(eprosima::fastdds::rtps::TransportReceiverInterf
 }
 
 void LinkImpairment::run() {
+  // The default 50 us timer slack would add itself to every injected delay.
+  (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   std::unique_lock<std::mutex> lk(mu_);
   for (;;) {
     if (stopping_) return;
@@ -105,9 +109,9 @@ void LinkImpairment::run() {
       cv_.wait_until(lk, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(due)));
       continue;
     }
-    // priority_queue::top is const; the packet is moved out through a copy of
-    // the handle fields and a swap of the byte vector.
-    Packet p = std::move(const_cast<Packet&>(queue_.top()));  // NOLINT: popped next line
+    // top() is const; moving out is safe because pop() follows at once and
+    // the ordering fields (due_ns, order) are left intact by the move.
+    Packet p = std::move(const_cast<Packet&>(queue_.top()));
     queue_.pop();
     ++stats_.delivered;
     lk.unlock();

@@ -343,6 +343,9 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   std::array<const Triangle*, 3> owners{};
   int nn = 0;
   const double active_mm = 4.0 * opt_.skin_mm;
+  auto still_touching = [&](const Eigen::Vector3d& at, const Triangle* owner) {
+    return owner ? tool_distance(tool_.at(at), hull_of(*owner)) <= active_mm : at.z() - plane_z_mm_ <= active_mm;
+  };
   for (int it = 0; it < opt_.max_iterations; ++it) {
     if ((goal - x).squaredNorm() < 1e-24) break;
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
@@ -351,39 +354,67 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
 #ifdef TELEMILL_MESH_DEBUG
     std::fprintf(stderr, "it %d x %.17g %.17g %.17g goal %.17g %.17g %.17g lam %.17g n %g %g %g owner %p\n", it, x.x(), x.y(), x.z(), goal.x(), goal.y(), goal.z(), lam, n.x(), n.y(), n.z(), static_cast<const void*>(owner));
 #endif
-    if (lam >= 1.0) {
-      x = goal;
-      break;
-    }
-    x += lam * (goal - x);
-    const ToolCore core = tool_.at(x);
+    const bool reached = lam >= 1.0;
+    x = reached ? goal : Eigen::Vector3d(x + lam * (goal - x));
+    if (reached && goal == target) break;
+    // Contacts still touching the tool stay; a new one joins them.
     int kept = 0;
     for (int i = 0; i < nn; ++i) {
       const auto si = static_cast<std::size_t>(i);
-      const bool same = owners[si] == owner;
-      const bool active = owners[si] ? tool_distance(core, hull_of(*owners[si])) <= active_mm
-                                     : x.z() - plane_z_mm_ <= active_mm;
-      if (!same && active && kept < 2) {
+      const bool same = !reached && owners[si] == owner;
+      if (!same && kept < (reached ? 3 : 2) && still_touching(x, owners[si])) {
         normals[static_cast<std::size_t>(kept)] = normals[si];
         owners[static_cast<std::size_t>(kept)] = owners[si];
         ++kept;
       }
     }
-    normals[static_cast<std::size_t>(kept)] = n;
-    owners[static_cast<std::size_t>(kept)] = owner;
-    nn = kept + 1;
+    if (!reached) {
+      normals[static_cast<std::size_t>(kept)] = n;
+      owners[static_cast<std::size_t>(kept)] = owner;
+      ++kept;
+    }
+    nn = kept;
+    // On a curved surface the projection onto the contact planes lands off
+    // the surface: the next pass heads for the target again from there and
+    // meets the surface nearer the true foot point.
     goal = project_onto_cone(target, x, normals, nn);
     if ((goal - x).squaredNorm() < 1e-18) break;
   }
   // The search moved along free straight pieces; the machine moves straight
-  // from `from`, so that move must be free too (it can cut a convex corner
-  // the search went round). Otherwise stop at its first contact.
+  // from `from`, so that move must be free too. On a convex surface the
+  // chord dips in by its sagitta: lift the end off the surface along the
+  // contact normal just enough (bisected to a few percent), or, if that
+  // fails, stop at the chord's first contact, whichever is nearer the target.
   if (swept_hit(from, x)) {
     Eigen::Vector3d n;
     const Triangle* owner = nullptr;
     const double lam = first_contact(from, x, n, owner);
-    x = from + lam * (x - from);
-    if (swept_hit(from, x)) x = from;
+    Eigen::Vector3d best = from + lam * (x - from);
+    if (swept_hit(from, best)) best = from;
+    Eigen::Vector3d up = Eigen::Vector3d::Zero();
+    for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
+    if (up.squaredNorm() > 1e-12) {
+      up.normalize();
+      auto clear = [&](double h) {
+        const Eigen::Vector3d q = x + h * up;
+        return !surface_hit(q) && !swept_hit(from, q);
+      };
+      const double reach = (x - from).norm();
+      double lo = 0.0, hi = 1e-6;
+      while (hi < 0.25 * reach + 1e-6 && !clear(hi)) {
+        lo = hi;
+        hi *= 2.0;
+      }
+      if (clear(hi)) {
+        for (int k = 0; k < 4; ++k) {
+          const double mid = 0.5 * (lo + hi);
+          (clear(mid) ? hi : lo) = mid;
+        }
+        const Eigen::Vector3d lifted = x + hi * up;
+        if ((lifted - target).squaredNorm() < (best - target).squaredNorm()) best = lifted;
+      }
+    }
+    x = best;
   }
   out_M = MachinePoint(x);
   return Status::ok;

@@ -4,7 +4,7 @@
 //     interpolator, backlash compensation, status) with a drive that does
 //     nothing: per-cycle wall time, percentiles over many cycles.
 //  2. The simulated mill stepping at >= 200,000 steps/s per axis on three
-//     axes (a fast machine: 2560 steps/mm at 80 mm/s), in lock-step: CPU time
+//     axes (a fast machine: 2560 steps/mm at 84 mm/s), in lock-step: CPU time
 //     per simulated second (CLOCK_THREAD_CPUTIME_ID) and per-cycle
 //     percentiles.
 //  3. The same in real time on the steady clock for a few seconds: CPU time of
@@ -13,6 +13,8 @@
 // Prints figures; asserts nothing (the machine is shared and noisy).
 // Usage: bench_machine_site [seconds_of_real_time=5]
 
+#include <pthread.h>
+#include <sched.h>
 #include <time.h>
 
 #include <algorithm>
@@ -70,7 +72,7 @@ MachineProfile fast_profile() {
     a.min_mm = 0.0;
     a.max_mm = 500.0;
     a.travel_mm = 500.0;
-    a.max_speed_mm_s = 82.0;
+    a.max_speed_mm_s = 86.0;
     a.max_accel_mm_s2 = 2000.0;
     a.steps_per_mm = 2560.0;  // 200 full steps x 64 microsteps on a 5 mm lead
     a.backlash_mm = 0.02;
@@ -100,7 +102,7 @@ SimDriveConfig fast_drive() {
   return d;
 }
 
-// Back and forth over [100, 400] mm on all three axes at 80 mm/s, feasible
+// Back and forth over [100, 400] mm on all three axes at 84 mm/s, feasible
 // for the fast profile, generated on the fly before each cycle.
 class Shuttle final : public CycleHook {
  public:
@@ -114,7 +116,7 @@ class Shuttle final : public CycleHook {
       sp.period_ns = seconds_to_nanos(period_s_).count();
       sp.source_time_ns = static_cast<std::int64_t>(seq_) * sp.period_ns;
       const double a = 1900.0;
-      const double v_target = dir_ * 80.0;
+      const double v_target = dir_ * 84.0;
       double vn = v_ + std::clamp(v_target - v_, -a * period_s_, a * period_s_);
       const double stop = vn * vn / (2 * a) + 2 * std::fabs(vn) * period_s_;
       if (dir_ > 0 && x_ + stop >= 400.0) dir_ = -1;
@@ -191,15 +193,25 @@ void bench_sim_lockstep() {
   const int n = static_cast<int>(sim_s * 1000);
   std::vector<double> us;
   us.reserve(static_cast<std::size_t>(n));
+  const auto& sim = static_cast<const SimMillBackend&>(app.backend());
+  std::uint64_t prev_steps = 0;
+  int ms_above = 0;
+  double peak = 0.0;
   const double cpu0 = thread_cpu_s();
   for (int k = 0; k < n; ++k) {
     const MonoTime t = MonoTime{0} + Nanos{static_cast<std::int64_t>(k) * 1'000'000};
     const std::int64_t a = mono_ns();
     app.step_to(t);
     us.push_back(static_cast<double>(mono_ns() - a) * 1e-3);
+    const std::uint64_t s = sim.axis(0).steps_commanded();
+    const double rate = static_cast<double>(s - prev_steps) * 1000.0;
+    peak = std::max(peak, rate);
+    if (rate >= 200000.0) ++ms_above;
+    prev_steps = s;
   }
   const double cpu = thread_cpu_s() - cpu0;
-  const auto& sim = static_cast<const SimMillBackend&>(app.backend());
+  std::printf("lock-step: peak %.0f steps/s per axis, >= 200,000 steps/s in %.0f %% of the milliseconds\n", peak,
+              100.0 * ms_above / n);
   const MachineStatus& st = app.core().status();
   std::printf("lock-step %.0f simulated s: state %s, steps/s per axis %.0f / %.0f / %.0f (moving average), "
               "steps lost %llu\n",
@@ -216,24 +228,28 @@ void bench_sim_realtime(double seconds) {
   const MachineProfile p = fast_profile();
   SteadyClock clock;
   NullSink sink;
-  MachineSiteApp app(p, CoreConfig{}, make_backend("sim", fast_drive(), clock.now()), sink, clock);
+  // On a shared host a late cycle makes the step generator catch up in a
+  // burst, which can pull the motor out; keep running to measure the CPU.
+  CoreConfig cfg;
+  cfg.fault_on_lost_steps = false;
+  MachineSiteApp app(p, cfg, make_backend("sim", fast_drive(), clock.now()), sink, clock);
   Shuttle shuttle(app.inbox(), clock.now(), 0.01);
   app.set_cycle_hook(&shuttle);
   home(app.core(), clock.now());
+  sched_param sp{};
+  sp.sched_priority = 80;
+  const bool fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+  std::printf("real time: %s\n", fifo ? "SCHED_FIFO priority 80" : "SCHED_FIFO not permitted, normal scheduling");
   const double cpu0 = thread_cpu_s();
   const std::int64_t w0 = mono_ns();
   app.run_for(seconds_to_nanos(seconds));
   const double cpu = thread_cpu_s() - cpu0;
   const double wall = static_cast<double>(mono_ns() - w0) * 1e-9;
   const auto& sim = static_cast<const SimMillBackend&>(app.backend());
-  double peak_rate = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    peak_rate = std::max(peak_rate, std::fabs(app.core().commanded_v_M()[i]) * 2560.0);
-  }
   const LoopStats& ls = app.loop_stats();
-  std::printf("real time %.1f s: %llu cycles, %llu overruns, worst start lateness %.0f us, steps commanded %llu / %llu "
+  std::printf("real time %.1f s (state %s): %llu cycles, %llu overruns, worst start lateness %.0f us, steps commanded %llu / %llu "
               "/ %llu, lost %llu\n",
-              wall, static_cast<unsigned long long>(ls.cycles), static_cast<unsigned long long>(ls.overruns),
+              wall, std::string(to_string(app.core().state())).c_str(), static_cast<unsigned long long>(ls.cycles), static_cast<unsigned long long>(ls.overruns),
               static_cast<double>(ls.max_late_ns) * 1e-3, static_cast<unsigned long long>(sim.axis(0).steps_commanded()),
               static_cast<unsigned long long>(sim.axis(1).steps_commanded()),
               static_cast<unsigned long long>(sim.axis(2).steps_commanded()),
@@ -248,7 +264,7 @@ int main(int argc, char** argv) {
   double seconds = 5.0;
   if (argc > 1) seconds = std::atof(argv[1]);
   if (!(seconds > 0.0)) seconds = 5.0;
-  std::printf("bench_machine_site: fast profile 2560 steps/mm, cruise 80 mm/s = 204,800 steps/s per axis\n");
+  std::printf("bench_machine_site: fast profile 2560 steps/mm, cruise 84 mm/s = 215,040 steps/s per axis\n");
   bench_core_update();
   bench_sim_lockstep();
   bench_sim_realtime(seconds);

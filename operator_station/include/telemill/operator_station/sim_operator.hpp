@@ -26,6 +26,11 @@ struct HandParams {
   double stiffness_n_per_m{300.0};  // relaxed grip / arm end-point stiffness (a few hundred N/m)
   double damping_n_s_per_m{5.0};    // arm end-point damping (a few N s/m)
   double max_force_n{30.0};         // a firm push; well above any desktop device's limit
+  // Physiological tremor added to the target: 8-12 Hz, tenths of a mm at
+  // the fingertip for a relaxed hand; two incommensurate components so the
+  // sum does not repeat.
+  double tremor_amplitude_mm{0.1};
+  double tremor_hz{9.3};
 };
 
 struct DeviceDynamicsParams {
@@ -34,6 +39,9 @@ struct DeviceDynamicsParams {
   double coulomb_v_eps_mm_s{1.0};     // friction regularization speed (avoids stick-slip chatter)
   double viscous_n_s_per_m{0.5};      // bearing/transmission viscous loss
   double substep_s{1e-4};             // integration step (10 per 1 kHz period)
+  // Encoder resolution of the reported position (Phantom-class devices
+  // resolve a few hundredths of a mm); 0 reports the exact position.
+  double position_resolution_mm{0.02};
   bool hard_stops{true};              // stop the grip at the device workspace box
 };
 

@@ -42,7 +42,7 @@ struct MeshStencilOptions {
   // Clearance the remediation leaves between tool and part, mm. Far below any
   // chordal error, far above the 1e-9 mm tolerance of the distance.
   double skin_mm{2e-5};
-  int max_iterations{8};
+  int max_iterations{16};
 };
 
 class MeshStencil final : public Stencil {

@@ -1,0 +1,1 @@
+telemill_add_fuzzer(fuzz_os_replay_parser SOURCES fuzz_replay_parser.cpp LIBS telemill::operator_station)
