@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -152,7 +153,7 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
     fc.add(std::move(mag));
     fc.add(std::move(sx));
     fc.add(std::move(sz));
-    const double fmax = meta_num(meta, "device_max_force_n", NAN);
+    const double fmax = meta_num(meta, "device_max_force_n", std::numeric_limits<double>::quiet_NaN());
     if (std::isfinite(fmax)) fc.hline(fmax, "#d62728", "6,3", "device force limit");
     const double t_end = t.back();
     fc.x_range(t.front(), t_end);
@@ -184,12 +185,12 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
     const auto& x = h.col("grip_M_x_mm");
     const auto& z = h.col("grip_M_z_mm");
     const double rate = meta_num(meta, "haptic_rate_hz", 1000.0);
-    double lo = NAN, hi = NAN;
+    double lo = std::numeric_limits<double>::quiet_NaN(), hi = std::numeric_limits<double>::quiet_NaN();
     if (scene.value("has_sphere", false)) {
       const double cx = scene["sphere_centre_M"][0].get<double>();
       const double r = scene["sphere_radius_mm"].get<double>();
-      lo = cx - 0.35 * r;
-      hi = cx + 0.35 * r;
+      lo = cx - 0.07 * r;
+      hi = cx + 0.07 * r;
     }
     std::vector<std::size_t> idx;
     if (std::isfinite(lo)) {
@@ -197,9 +198,9 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
         if (x[i] >= lo && x[i] <= hi) idx.push_back(i);
       }
     }
-    if (idx.size() < 20) {  // no bump: the middle tenth of the run
+    if (idx.size() < 20) {  // no bump: the middle 2 % of the run
       idx.clear();
-      for (std::size_t i = x.size() * 9 / 20; i < x.size() * 11 / 20; ++i) idx.push_back(i);
+      for (std::size_t i = x.size() * 49 / 100; i < x.size() * 51 / 100; ++i) idx.push_back(i);
     }
     // The contiguous stretch: from the first to the last index in the window.
     const std::size_t i0 = idx.front(), i1 = idx.back();

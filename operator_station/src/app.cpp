@@ -136,7 +136,7 @@ OperatorStationApp::~OperatorStationApp() {
 
 void OperatorStationApp::on_status(const MachineStatus& st, MonoTime rx_time) noexcept {
   StatusSnapshot s{};
-  s.count = ++status_count_;
+  s.count = status_count_.fetch_add(1, std::memory_order_relaxed) + 1;
   s.rx_ns = rx_time.ns;
   s.motor_M = xyz(st.motor_p_M.v);
   s.table_M = xyz(st.table_p_M.v);
@@ -334,6 +334,7 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
                  {"tool_read_misses", hs.tool_read_misses},
                  {"device_faults", dc.faults},
                  {"device_timeouts", dc.timeouts},
+                 {"device_slow_calls", dc.slow_calls},
                  {"device_non_finite", dc.non_finite},
                  {"forces_clipped", dc.force_clipped}};
   if (haptic_timing_) j["haptic"]["timing"] = loop_json(*haptic_timing_);
@@ -349,7 +350,7 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
   if (analysis_timing_) j["analysis"]["timing"] = loop_json(*analysis_timing_);
   j["link"] = {{"lost_events", link_.lost_events.load()},
                {"regained_events", link_.regained_events.load()},
-               {"statuses_received", status_count_},
+               {"statuses_received", status_count_.load()},
                {"acks_received", acks_.load()}};
   if (recorder_) {
     j["recorder"] = {{"dir", recorder_->dir().string()},

@@ -12,8 +12,10 @@ HapticDevice::HapticDevice(const Clock& clock, double max_force_n, DeviceTiming 
     throw std::invalid_argument("device max_force_n must be finite and > 0, got " + std::to_string(max_force_n));
   }
   if (!std::isfinite(timing.call_budget_s) || timing.call_budget_s <= 0.0 || !std::isfinite(timing.stale_after_s) ||
-      timing.stale_after_s <= 0.0) {
-    throw std::invalid_argument("device timing: call_budget_s and stale_after_s must be finite and > 0");
+      timing.stale_after_s <= 0.0 || !std::isfinite(timing.call_fault_s) || timing.call_fault_s < timing.call_budget_s) {
+    throw std::invalid_argument(
+        "device timing: call_budget_s, call_fault_s and stale_after_s must be finite and > 0, "
+        "call_fault_s >= call_budget_s");
   }
 }
 
@@ -27,11 +29,13 @@ Status HapticDevice::read(MonoTime now, DeviceSample& out) noexcept {
     if (!s.p_H.all_finite() || !s.v_H.all_finite()) {
       st = Status::non_finite_input;
       ++counters_.non_finite;
-    } else if (call_s > timing_.call_budget_s || to_seconds(now - s.t) > timing_.stale_after_s) {
+    } else if (call_s > timing_.call_fault_s || to_seconds(now - s.t) > timing_.stale_after_s) {
       // Either the call itself blocked, or the backend keeps handing back an
       // old sample: both mean the device is not answering in time.
       st = Status::timeout;
       ++counters_.timeouts;
+    } else if (call_s > timing_.call_budget_s) {
+      ++counters_.slow_calls;  // late, but the sample is fresh and valid
     }
   } else if (st == Status::timeout) {
     ++counters_.timeouts;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -66,7 +67,7 @@ void SimulatedOperatorDevice::integrate_to(double t_s) noexcept {
     path_.sample(script_t_s_, target_H, target_v_H);
     if (hand_.tremor_amplitude_mm > 0.0) {
       // Tremor: two components (f and 2.37 f) on every axis, phase-shifted per axis.
-      const double w = 2.0 * M_PI * hand_.tremor_hz;
+      const double w = 2.0 * std::numbers::pi * hand_.tremor_hz;
       for (int i = 0; i < 3; ++i) {
         const double ph = 1.7 * i;
         const double a = hand_.tremor_amplitude_mm;

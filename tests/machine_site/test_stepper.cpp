@@ -156,7 +156,8 @@ TEST(StepperSim, BacklashDelaysTheTableOnReversal) {
       for (int j = 0; j < 50; ++j) ax.advance(t + (j + 1) * 2e-5, 2e-5);
       t += 1e-3;
     }
-    for (int k = 0; k < 200; ++k) {
+    for (int k = 0; k < 200; ++k) {  // at rest: the target repeated every period
+      ax.command(t, target, t + 1e-3);
       for (int j = 0; j < 50; ++j) ax.advance(t + (j + 1) * 2e-5, 2e-5);
       t += 1e-3;
     }
@@ -167,6 +168,25 @@ TEST(StepperSim, BacklashDelaysTheTableOnReversal) {
   EXPECT_NEAR(ax.table_mm(), 2.0 - 0.0625, 3e-3);
   move_to(1.5, 1.0);   // through the gap: the table now trails by half a gap on the other side
   EXPECT_NEAR(ax.table_mm(), 1.5 + 0.0625, 3e-3);
+  EXPECT_EQ(ax.steps_lost(), 0u);
+}
+
+TEST(StepperSim, LateUpdateCoastsThenStops) {
+  // Servo updates stop arriving mid-move: the generator keeps its rate for
+  // 20 ms (no dead stop and burst), then stops.
+  const StepperAxisParams p = drive_for(sherline()).axis[0];
+  StepperAxisSim ax(p);
+  ax.set_powered(true);
+  ax.home(0.0);
+  double t = 0.0;
+  for (int k = 1; k <= 100; ++k) {  // 0.5 mm/s
+    ax.command(t, 0.0005 * k, t + 1e-3);
+    for (int j = 0; j < 50; ++j) ax.advance(t + (j + 1) * 2e-5, 2e-5);
+    t += 1e-3;
+  }
+  const double at_last = ax.motor_mm();
+  for (int j = 0; j < 5000; ++j) ax.advance(t + (j + 1) * 2e-5, 2e-5);  // 100 ms without updates
+  EXPECT_NEAR(ax.motor_mm() - at_last, 0.5 * 0.02, 2.0 / 630.0);
   EXPECT_EQ(ax.steps_lost(), 0u);
 }
 

@@ -1,10 +1,13 @@
 #include "telemill/link/impaired_transport.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/prctl.h>
 
 #include <chrono>
 
 #include <fastdds/rtps/network/SenderResource.h>
+#include <spdlog/spdlog.h>
 
 namespace telemill::link {
 
@@ -49,6 +52,7 @@ void LinkImpairment::on_receive(eprosima::fastdds::rtps::TransportReceiverInterf
                                 const eprosima::fastrtps::rtps::Locator_t& remote) {
   const std::int64_t now = steady_ns();
   bool deliver_now = false;
+  bool wake_worker = false;
   {
     std::lock_guard<std::mutex> lk(mu_);
     ++stats_.packets_in;
@@ -81,6 +85,9 @@ void LinkImpairment::on_receive(eprosima::fastdds::rtps::TransportReceiverInterf
       ++stats_.dropped_overflow;
       return;
     } else {
+      // Wake the worker only when this packet is now the earliest: otherwise it
+      // is already sleeping until an earlier due time and would wake for nothing.
+      wake_worker = queue_.empty() || fate.due.ns < queue_.top().due_ns;
       queue_.push(Packet{fate.due.ns, order_++, next, local, remote,
                          std::vector<eprosima::fastrtps::rtps::octet>(data, data + size)});
       if (queue_.size() > stats_.max_queued) stats_.max_queued = queue_.size();
@@ -88,7 +95,7 @@ void LinkImpairment::on_receive(eprosima::fastdds::rtps::TransportReceiverInterf
   }
   if (deliver_now) {
     next->OnDataReceived(data, size, local, remote);
-  } else {
+  } else if (wake_worker) {
     cv_.notify_one();
   }
 }
@@ -96,6 +103,18 @@ void LinkImpairment::on_receive(eprosima::fastdds::rtps::TransportReceiverInterf
 void LinkImpairment::run() {
   // The default 50 us timer slack would add itself to every injected delay.
   (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  // The worker stands in for the wire: if the system allows it, it runs at the
+  // lowest real-time priority so that a busy host does not add its scheduling
+  // delay to every injected delay. It does little work per packet. Without the
+  // permission it stays at normal priority (and says so once).
+  if (cfg_.realtime_worker) {
+    sched_param sp{};
+    sp.sched_priority = 1;
+    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) {
+      spdlog::info("link impairment: no real-time priority for the delivery worker; "
+                   "injected delays may run late on a busy host");
+    }
+  }
   std::unique_lock<std::mutex> lk(mu_);
   for (;;) {
     if (stopping_) return;
@@ -114,6 +133,10 @@ void LinkImpairment::run() {
     Packet p = std::move(const_cast<Packet&>(queue_.top()));
     queue_.pop();
     ++stats_.delivered;
+    const std::int64_t late = steady_ns() - p.due_ns;
+    if (late > 100'000) ++stats_.late_over_100us;
+    if (late > 1'000'000) ++stats_.late_over_1ms;
+    if (late > stats_.max_late_ns) stats_.max_late_ns = late;
     lk.unlock();
     p.next->OnDataReceived(p.bytes.data(), static_cast<std::uint32_t>(p.bytes.size()), p.local, p.remote);
     lk.lock();

@@ -107,10 +107,11 @@ ImpairmentConfig parse_impairment_spec(std::string_view spec) {
     else if (key == "stall_for") c.stall_for = parse_duration(val, k);
     else if (key == "seed") c.seed = static_cast<std::uint64_t>(parse_number(val, k, 0.0, 9.007199254740992e15));
     else if (key == "queue") c.max_queued_packets = static_cast<std::uint32_t>(parse_number(val, k, 1.0, 1e8));
+    else if (key == "rt") c.realtime_worker = parse_number(val, k, 0.0, 1.0) != 0.0;
     else {
       throw std::invalid_argument("link impairment: unknown key '" + k +
                                   "' (known: delay, jitter, jitter_max, dist, order, loss, burst, "
-                                  "burst_model, reorder, reorder_delay, stall_after, stall_for, seed, queue)");
+                                  "burst_model, reorder, reorder_delay, stall_after, stall_for, seed, queue, rt)");
     }
   }
   if (c.stall_for.count() > 0 && c.stall_after.count() < 0) c.stall_after = Nanos{0};

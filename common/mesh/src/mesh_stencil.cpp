@@ -28,6 +28,15 @@ double box_distance(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::V
   return std::hypot(gxy, gz) - c.margin;
 }
 
+// The triangle's own box: an exact, cheap rejection before GJK.
+double triangle_box_distance(const ToolCore& c, const Triangle& t) {
+  return box_distance(c, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c));
+}
+double swept_triangle_box_distance(const ToolCore& c, const Triangle& t, const Eigen::Vector3d& d) {
+  const Eigen::Vector3d lo = t.a.cwiseMin(t.b).cwiseMin(t.c), hi = t.a.cwiseMax(t.b).cwiseMax(t.c);
+  return box_distance(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d));
+}
+
 PointHull hull_of(const Triangle& t) {
   PointHull h;
   h.p[0] = t.a;
@@ -154,14 +163,16 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
     : bvh_(std::move(triangles)), tool_(tool), touch_tool_(tool.eroded(kTouchMm)), plane_z_mm_(plane_z_mm), description_(std::move(description)),
       opt_(options) {
   if (!std::isfinite(plane_z_mm)) throw std::invalid_argument("stencil: tooling plane z is not finite");
-  if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1) throw std::invalid_argument("stencil: bad options");
+  if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1 || opt_.max_iterations > 32) throw std::invalid_argument("stencil: bad options");
 }
 
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p) const noexcept {
   const ToolCore core = touch_tool_.at(p);
   const double below = kContactEpsMm;
   return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= below; },
-                    [&](const Triangle& t) { return tool_distance(core, hull_of(t)) < below; });
+                    [&](const Triangle& t) {
+        return triangle_box_distance(core, t) < below && tool_distance(core, hull_of(t)) < below;
+      });
 }
 
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept {
@@ -172,7 +183,9 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) 
       [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
         return box_distance(core, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= below;
       },
-      [&](const Triangle& t) { return tool_distance(core, swept_hull_of(t, d)) < below; });
+      [&](const Triangle& t) {
+        return swept_triangle_box_distance(core, t, d) < below && tool_distance(core, swept_hull_of(t, d)) < below;
+      });
 }
 
 bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
@@ -246,6 +259,7 @@ double MeshStencil::clearance_mm(const MachinePoint& p_M, double max_mm) const n
   double best = max_mm;
   bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= best; },
              [&](const Triangle& t) {
+               if (triangle_box_distance(core, t) >= best) return false;
                best = std::min(best, std::max(0.0, tool_distance(core, hull_of(t))));
                return best <= 0.0;
              });
@@ -278,6 +292,7 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
         return box_distance(touch_a, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= kContactEpsMm;
       },
       [&](const Triangle& t) {
+        if (swept_triangle_box_distance(touch_a, t, d) >= kContactEpsMm) return false;
         if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
         // Conservative advancement: the distance is convex along a straight
         // translation, so stepping by distance / approach-rate never passes
@@ -343,6 +358,9 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   std::array<const Triangle*, 3> owners{};
   int nn = 0;
   const double active_mm = 4.0 * opt_.skin_mm;
+  // Where each pass ended, for the straight-move check below.
+  std::array<Eigen::Vector3d, 33> waypoints{};
+  int nw = 0;
   auto still_touching = [&](const Eigen::Vector3d& at, const Triangle* owner) {
     return owner ? tool_distance(tool_.at(at), hull_of(*owner)) <= active_mm : at.z() - plane_z_mm_ <= active_mm;
   };
@@ -356,6 +374,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
 #endif
     const bool reached = lam >= 1.0;
     x = reached ? goal : Eigen::Vector3d(x + lam * (goal - x));
+    if (nw < static_cast<int>(waypoints.size())) waypoints[static_cast<std::size_t>(nw++)] = x;
     if (reached && goal == target) break;
     // Contacts still touching the tool stay; a new one joins them.
     int kept = 0;
@@ -412,6 +431,16 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
         }
         const Eigen::Vector3d lifted = x + hi * up;
         if ((lifted - target).squaredNorm() < (best - target).squaredNorm()) best = lifted;
+      }
+    }
+    // An earlier pass may have ended where a straight move still reaches
+    // (the first slide on a contact plane always does on a convex surface).
+    for (int i = nw - 2; i >= 0; --i) {
+      const Eigen::Vector3d& q = waypoints[static_cast<std::size_t>(i)];
+      if ((q - target).squaredNorm() >= (best - target).squaredNorm()) continue;
+      if (!swept_hit(from, q)) {
+        best = q;
+        break;
       }
     }
     x = best;

@@ -136,18 +136,26 @@ TriangleMesh extrude_xz(const std::vector<Eigen::Vector2d>& poly, double y0, dou
 }
 
 double sphere_chordal_error(const TriangleMesh& s, const Eigen::Vector3d& c, double r) {
-  // For a mesh inscribed in the sphere, the deepest point of a face below the
-  // sphere is its point nearest the centre.
+  // The deepest point of a face is its point nearest the centre: the foot of
+  // the perpendicular when it falls inside, else a point of an edge. Both
+  // are bounded by a fine barycentric sampling plus the foot itself.
   double worst = 0.0;
+  constexpr int kSub = 16;
   for (const auto& t : s.triangles) {
     const Eigen::Vector3d& a = s.vertices[t[0]];
     const Eigen::Vector3d& b = s.vertices[t[1]];
     const Eigen::Vector3d& d = s.vertices[t[2]];
+    for (int i = 0; i <= kSub; ++i) {
+      for (int j = 0; i + j <= kSub; ++j) {
+        const Eigen::Vector3d p = a + (b - a) * (double(i) / kSub) + (d - a) * (double(j) / kSub);
+        worst = std::max(worst, r - (p - c).norm());
+      }
+    }
     const Eigen::Vector3d n = (b - a).cross(d - a).normalized();
     const Eigen::Vector3d foot = c + n * n.dot(a - c);
-    // The foot lies inside the face for a fine mesh; else the centroid bounds it well enough.
-    const Eigen::Vector3d cen = (a + b + d) / 3.0;
-    worst = std::max({worst, r - (foot - c).norm(), r - (cen - c).norm()});
+    const bool inside = ((b - a).cross(foot - a)).dot(n) >= 0 && ((d - b).cross(foot - b)).dot(n) >= 0 &&
+                        ((a - d).cross(foot - d)).dot(n) >= 0;
+    if (inside) worst = std::max(worst, r - (foot - c).norm());
   }
   return worst;
 }

@@ -70,8 +70,9 @@ Reason SetpointValidator::check_next(const Setpoint& sp, MonoTime rx) const noex
 
   std::int64_t dt_ns = 0;
   if (__builtin_sub_overflow(sp.source_time_ns, last_src_ns_, &dt_ns)) return Reason::bad_period;
+  if (dt_ns <= 0) return Reason::bad_period;  // (checked first: dt - period cannot overflow then)
   const double dev = std::fabs(static_cast<double>(dt_ns - period_ns_));
-  if (dt_ns <= 0 || dev > lim_.period_tolerance * static_cast<double>(period_ns_)) return Reason::bad_period;
+  if (dev > lim_.period_tolerance * static_cast<double>(period_ns_)) return Reason::bad_period;
 
   std::int64_t late_ns = 0;
   if (!lateness_ns(sp, rx, late_ns)) return Reason::bad_period;

@@ -63,14 +63,18 @@ void StepperAxisSim::command(double now_s, double motor_mm, double t_end_s) noex
   sched_s1_ = target;
   sched_t0_s_ = now_s;
   sched_t1_s_ = std::max(t_end_s, now_s + 1e-9);
-  field_rate_ = (sched_s1_ - sched_s0_) / (sched_t1_s_ - sched_t0_s_);
+  field_rate_sched_ = (sched_s1_ - sched_s0_) / (sched_t1_s_ - sched_t0_s_);
+  field_rate_ = field_rate_sched_;
   scheduled_ = true;
 }
 
 double StepperAxisSim::schedule_at(double t_s) const noexcept {
   if (!scheduled_) return static_cast<double>(count_);
-  const double frac = std::clamp((t_s - sched_t0_s_) / (sched_t1_s_ - sched_t0_s_), 0.0, 1.0);
-  return sched_s0_ + (sched_s1_ - sched_s0_) * frac;
+  // Past the end of the period the generator keeps its last rate for a
+  // while (as a pulse generator running between servo updates does), so a
+  // late servo cycle does not stop the motor dead and then burst.
+  const double t = std::clamp(t_s, sched_t0_s_, sched_t1_s_ + kCoastS);
+  return sched_s0_ + field_rate_sched_ * (t - sched_t0_s_);
 }
 
 void StepperAxisSim::stop_steps() noexcept {
@@ -80,7 +84,7 @@ void StepperAxisSim::stop_steps() noexcept {
 
 void StepperAxisSim::emit_steps(double t_s) noexcept {
   if (!scheduled_) return;
-  if (t_s >= sched_t1_s_) field_rate_ = 0.0;
+  if (t_s >= sched_t1_s_ + kCoastS) field_rate_ = 0.0;
   // A step falls when the commanded path crosses the midpoint between two
   // counts: the count never differs from the path by more than half a step.
   const double want_d = std::round(schedule_at(t_s));

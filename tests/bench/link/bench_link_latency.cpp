@@ -92,6 +92,14 @@ int run_case(const std::string& name, const std::string& transport, std::chrono:
               v.size(), pct(v, 0.5), pct(v, 0.9), pct(v, 0.99), pct(v, 0.999), v.empty() ? 0.0 : v.back(),
               static_cast<unsigned long long>(s.setpoints_missing), recovered,
               delay.count() > 0 ? "   (figures are latency minus the injected delay)" : "");
+  if (link.has_impairment_layer()) {
+    const ImpairmentStats is = link.impairment_stats();
+    std::printf("%-12s      impairment worker: %llu packets queued and delivered, %llu later than 100 us, "
+                "%llu later than 1 ms, latest %.1f us\n",
+                "", static_cast<unsigned long long>(is.delivered),
+                static_cast<unsigned long long>(is.late_over_100us), static_cast<unsigned long long>(is.late_over_1ms),
+                static_cast<double>(is.max_late_ns) * 1e-3);
+  }
   std::fflush(stdout);
   return 0;
 }

@@ -12,6 +12,7 @@
 // Threading: construct, command and query from one control thread. Inbox
 // calls may come from one transport thread.
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -83,7 +84,7 @@ class OperatorStationApp final : public StationInbox {
   const LoopTiming* analysis_timing() const noexcept { return analysis_timing_ ? &*analysis_timing_ : nullptr; }
   const std::string& rt_warning() const noexcept { return rt_warning_; }
   std::uint64_t acks_received() const noexcept { return acks_.load(std::memory_order_relaxed); }
-  std::uint64_t statuses_received() const noexcept { return status_count_; }
+  std::uint64_t statuses_received() const noexcept { return status_count_.load(std::memory_order_relaxed); }
 
   // Summary of the run as JSON text; ok=false when samples were dropped or
   // the device faulted. `extra` is merged in at the top level.
@@ -108,7 +109,7 @@ class OperatorStationApp final : public StationInbox {
   Seqlock<ToolSnapshot> tool_;
   Seqlock<GripSnapshot> grip_;
   Seqlock<StatusSnapshot> status_;
-  std::uint64_t status_count_{0};  // transport thread only
+  std::atomic<std::uint64_t> status_count_{0};  // written by the transport thread
   LinkState link_;
   SpscRing<StationCommand> station_commands_{256};
   SetpointSink& setpoints_;

@@ -5,8 +5,10 @@
 // The loop calls the non-virtual read()/write(); they time and check the
 // backend calls, so every backend gets the same fault handling:
 //  - a backend error, a non-finite position or velocity, a sample older than
-//    `stale_after_s`, or a backend call that took longer than `call_budget_s`
-//    is a fault: read() returns the status and leaves `out` unchanged;
+//    `stale_after_s`, or a backend call that blocked longer than
+//    `call_fault_s` is a fault: read() returns the status and leaves `out`
+//    unchanged. A call over `call_budget_s` but under `call_fault_s` is
+//    only counted (slow_calls): its data is good, the loop was late;
 //  - write() clips the force to the device's limit and refuses a non-finite
 //    force (it sends zero instead).
 // On a fault the haptic loop commands zero force and the analysis loop holds
@@ -35,7 +37,8 @@ struct DeviceSample {
 };
 
 struct DeviceTiming {
-  double call_budget_s{100e-6};  // longest acceptable backend call
+  double call_budget_s{100e-6};  // longest acceptable backend call (longer ones are counted)
+  double call_fault_s{2e-3};     // a call blocking this long means the device stopped answering
   double stale_after_s{5e-3};    // a sample older than this means the device stopped answering
 };
 
@@ -45,6 +48,7 @@ struct DeviceCounters {
   std::uint64_t faults{0};          // reads that returned non-ok
   std::uint64_t non_finite{0};
   std::uint64_t timeouts{0};
+  std::uint64_t slow_calls{0};      // backend calls over call_budget_s
   std::uint64_t force_clipped{0};   // writes whose force was clipped to the limit
   std::uint64_t force_refused{0};   // non-finite forces replaced by zero
 };

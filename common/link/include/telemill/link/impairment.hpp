@@ -44,6 +44,7 @@ struct ImpairmentConfig {
   Nanos stall_for{0};              // ...for this long, times since the layer started; -1 = none
   std::uint64_t seed{1};
   std::uint32_t max_queued_packets{200'000};  // beyond this, packets are dropped and counted
+  bool realtime_worker{true};      // try SCHED_FIFO 1 for the delivery worker (falls back quietly)
 
   // True when any setting changes a packet's fate.
   bool active() const;
@@ -73,6 +74,10 @@ struct ImpairmentStats {
   std::uint64_t dropped_after_stop{0};
   std::uint64_t reordered{0};
   std::uint64_t max_queued{0};
+  // How late the worker handed queued packets on, against their due time.
+  std::uint64_t late_over_100us{0};
+  std::uint64_t late_over_1ms{0};
+  std::int64_t max_late_ns{0};
 };
 
 struct PacketFate {

@@ -5,7 +5,9 @@
 // Step generator: a write makes the commanded path run linearly from where
 // it is now to the target at t_end; a step pulse is emitted whenever that
 // path crosses the midpoint between two counts (so the count is the path
-// rounded to a step), and the field advances one microstep per pulse.
+// rounded to a step), and the field advances one microstep per pulse. If no
+// new target comes when the period ends (a late servo cycle), it keeps its
+// rate for up to 20 ms, then stops.
 //
 // Motor: the torque on the rotor is T_pk(w) sin(e) with e the electrical
 // angle by which the field leads the rotor; the torque-angle curve repeats
@@ -86,6 +88,10 @@ class StepperAxisSim {
   bool scheduled_{false};
   double sched_s0_{0.0};  // commanded path, microsteps, at sched_t0
   double sched_s1_{0.0};  // and at sched_t1
+  double field_rate_sched_{0.0};
+  // How long the generator keeps its rate after a period ends without a new
+  // target (a late servo cycle); then it stops.
+  static constexpr double kCoastS = 0.02;
   double sched_t0_s_{0.0};
   double sched_t1_s_{0.0};
   double field_rate_{0.0};  // microsteps per second

@@ -1,0 +1,261 @@
+// telemill-demo: the loopback demo. Starts the machine site and the operator
+// station as two processes on this host, joined by DDS over a link impaired
+// inside each process (delay, jitter, loss, bursts), lets the simulated
+// operator run its task, then stops both and merges what they report.
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "process.hpp"
+#include "summary.hpp"
+#include "telemill/link/parse.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using telemill::demo::Child;
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_signal(int) { g_interrupted.store(true); }
+
+struct Options {
+  std::string duration{"60s"};
+  std::string delay{"250ms"};
+  std::string jitter{"0"};
+  std::string jitter_dist{"normal"};
+  std::string loss{"0"};
+  double burst{1.0};
+  std::string reorder{"0"};
+  std::string task{"trace-bump"};
+  std::string profile{"sherline-2001"};
+  std::string device{"suzuki-2001"};
+  std::string scene;
+  std::string contact{"sliding"};
+  std::string summary;
+  std::string out{"out/demo"};
+  std::string transport{"udp"};
+  std::string playout{"auto"};
+  std::string kill;             // "machine@10s" or "operator@10s"
+  std::string restart_after;    // restart the killed process after this long
+  std::string stall;            // "10s+3s": the whole link stalls at 10 s for 3 s
+  int domain{-1};
+  std::uint32_t machine_id{1};
+  std::uint64_t seed{1};
+  bool quiet{false};
+};
+
+std::string impairment_spec(const Options& o, std::chrono::nanoseconds stall_at, std::chrono::nanoseconds stall_for) {
+  std::string s = "delay=" + o.delay + ",jitter=" + o.jitter + ",dist=" + o.jitter_dist + ",loss=" + o.loss +
+                  ",burst=" + std::to_string(o.burst) + ",reorder=" + o.reorder + ",seed=" + std::to_string(o.seed);
+  if (stall_for.count() > 0) {
+    s += ",stall_after=" + telemill::link::format_duration(stall_at) +
+         ",stall_for=" + telemill::link::format_duration(stall_for);
+  }
+  return s;
+}
+
+struct Fault {
+  std::string who;  // "machine" or "operator"
+  std::chrono::nanoseconds at{0};
+  std::optional<std::chrono::nanoseconds> restart_after;
+};
+
+std::optional<Fault> parse_fault(const Options& o) {
+  if (o.kill.empty()) {
+    if (!o.restart_after.empty()) throw std::invalid_argument("--restart-after: needs --kill");
+    return std::nullopt;
+  }
+  const auto at = o.kill.find('@');
+  if (at == std::string::npos) throw std::invalid_argument("--kill: expected WHO@TIME such as machine@10s, got '" + o.kill + "'");
+  Fault f;
+  f.who = o.kill.substr(0, at);
+  if (f.who != "machine" && f.who != "operator") {
+    throw std::invalid_argument("--kill: WHO must be machine or operator, got '" + f.who + "'");
+  }
+  f.at = telemill::link::parse_duration(o.kill.substr(at + 1), "--kill");
+  if (!o.restart_after.empty()) f.restart_after = telemill::link::parse_duration(o.restart_after, "--restart-after");
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{
+      "telemill demo: the operator station and the machine site as two processes joined by DDS over an\n"
+      "artificially slow link; the simulated operator runs a task, both sides report, one summary results."};
+  Options o;
+  cli.add_option("--duration", o.duration, "length of the operator's run (e.g. 60s, 2min)")->capture_default_str();
+  cli.add_option("--delay", o.delay, "one-way link delay (e.g. 250ms, 1.3s, 20min)")->capture_default_str();
+  cli.add_option("--jitter", o.jitter, "delay jitter (e.g. 50ms)")->capture_default_str();
+  cli.add_option("--jitter-dist", o.jitter_dist, "jitter distribution: normal, uniform, exponential, pareto")
+      ->capture_default_str();
+  cli.add_option("--loss", o.loss, "random packet loss (0.03 or 3%)")->capture_default_str();
+  cli.add_option("--burst", o.burst, "mean packets lost per loss event")->capture_default_str();
+  cli.add_option("--reorder", o.reorder, "probability that a packet is held back and overtaken")->capture_default_str();
+  cli.add_option("--stall", o.stall, "stall the whole link: AT+FOR, e.g. 10s+3s");
+  cli.add_option("--task", o.task, "operator task: trace-bump, raster, hard-push, rapid, thin-wall, random, plane-scan")
+      ->capture_default_str();
+  cli.add_option("--profile", o.profile, "machine profile: sherline-2001, hobby-router")->capture_default_str();
+  cli.add_option("--device", o.device, "haptic device profile")->capture_default_str();
+  cli.add_option("--scene", o.scene, "scene name (plane, bump-ball, bump-flat, thin-wall) or scene/STL file");
+  cli.add_option("--contact", o.contact, "contact model: sliding or sticking")->capture_default_str();
+  cli.add_option("--summary", o.summary, "write the summary as JSON to FILE");
+  cli.add_option("--out", o.out, "directory for logs, the recording and pictures")->capture_default_str();
+  cli.add_option("--transport", o.transport, "DDS transport: udp or shm")->capture_default_str();
+  cli.add_option("--playout-latency", o.playout, "machine playout latency (e.g. 300ms) or auto")->capture_default_str();
+  cli.add_option("--domain", o.domain, "DDS domain id (default: derived from the process id)");
+  cli.add_option("--machine-id", o.machine_id, "machine id")->capture_default_str();
+  cli.add_option("--seed", o.seed, "seed of the link impairment and the random task")->capture_default_str();
+  cli.add_option("--kill", o.kill, "fault test: SIGKILL machine or operator at a time, e.g. machine@10s");
+  cli.add_option("--restart-after", o.restart_after, "fault test: restart the killed process after this long");
+  cli.add_flag("--quiet", o.quiet, "no live status line");
+  CLI11_PARSE(cli, argc, argv);
+
+  try {
+    const auto duration = telemill::link::parse_duration(o.duration, "--duration");
+    const auto delay = telemill::link::parse_duration(o.delay, "--delay");
+    const auto jitter = telemill::link::parse_duration(o.jitter, "--jitter");
+    std::chrono::nanoseconds stall_at{0}, stall_for{0};
+    if (!o.stall.empty()) {
+      const auto plus = o.stall.find('+');
+      if (plus == std::string::npos) throw std::invalid_argument("--stall: expected AT+FOR such as 10s+3s");
+      stall_at = telemill::link::parse_duration(o.stall.substr(0, plus), "--stall");
+      stall_for = telemill::link::parse_duration(o.stall.substr(plus + 1), "--stall");
+    }
+    const std::optional<Fault> fault = parse_fault(o);
+    const std::string spec = impairment_spec(o, stall_at, stall_for);
+    if (o.domain < 0) o.domain = 1 + static_cast<int>(::getpid() % 200);
+
+    const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
+    const fs::path out = fs::absolute(o.out);
+    fs::create_directories(out);
+    const fs::path machine_summary = out / "machine_summary.json";
+    const fs::path station_summary = out / "station_summary.json";
+    fs::remove(machine_summary);
+    fs::remove(station_summary);
+
+    std::vector<std::string> link_args = {"--link",      "dds", "--domain", std::to_string(o.domain),
+                                          "--transport", o.transport, "--impair", spec, "--machine-id",
+                                          std::to_string(o.machine_id)};
+    auto machine_argv = [&](int incarnation) {
+      std::vector<std::string> a = {(bin / "machine_site").string(), "--profile", o.profile, "--playout-latency",
+                                    o.playout, "--summary",
+                                    (incarnation == 0 ? machine_summary : out / "machine_summary_restarted.json").string()};
+      if (!o.scene.empty()) a.insert(a.end(), {"--scene", o.scene});
+      else a.insert(a.end(), {"--task-scene", o.task});
+      a.insert(a.end(), link_args.begin(), link_args.end());
+      return a;
+    };
+    auto operator_argv = [&](int incarnation, std::chrono::nanoseconds run_for) {
+      std::vector<std::string> a = {(bin / "operator_station").string(),
+                                    "--profile", o.profile, "--device", o.device, "--task", o.task, "--contact",
+                                    o.contact, "--seed", std::to_string(o.seed), "--duration",
+                                    std::to_string(telemill::to_seconds(run_for)), "--summary",
+                                    (incarnation == 0 ? station_summary : out / "station_summary_restarted.json").string(),
+                                    "--record", (out / (incarnation == 0 ? "recording" : "recording_restarted")).string(),
+                                    "--plot", "--expect-delay", telemill::link::format_duration(delay + jitter)};
+      if (!o.scene.empty()) a.insert(a.end(), {"--scene", o.scene});
+      if (incarnation > 0) a.push_back("--anchor-on-status");
+      if (!o.quiet && incarnation == 0) a.push_back("--status-line");
+      a.insert(a.end(), link_args.begin(), link_args.end());
+      return a;
+    };
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+
+    std::cerr << "telemill demo: " << o.task << " on " << o.profile << ", one-way delay " << o.delay
+              << (o.jitter != "0" ? " +- " + o.jitter : "") << ", loss " << o.loss << ", domain " << o.domain
+              << ", output in " << out.string() << "\n";
+
+    auto machine = std::make_unique<Child>("machine_site", machine_argv(0), out / "machine_site.log");
+    std::unique_ptr<Child> machine2;
+    auto station = std::make_unique<Child>("operator_station", operator_argv(0, duration), out / "operator_station.log",
+                                           /*pass_stdout=*/true);
+    std::unique_ptr<Child> station2;
+
+    const auto t0 = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::steady_clock::now() - t0; };
+    // Discovery plus the command round trip happen before the task starts.
+    const auto station_deadline = duration + 4 * delay + 60s;
+    bool fault_done = !fault.has_value();
+    bool restart_done = !(fault && fault->restart_after);
+    std::chrono::nanoseconds killed_at{0};
+
+    while (!g_interrupted.load()) {
+      if (!fault_done && elapsed() >= fault->at) {
+        Child& victim = fault->who == "machine" ? *machine : *station;
+        std::cerr << "\ntelemill demo: fault test: SIGKILL " << victim.name() << " (pid " << victim.pid() << ") at "
+                  << telemill::link::format_duration(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed()))
+                  << "\n";
+        victim.signal(SIGKILL);
+        victim.wait_for(5000ms);
+        killed_at = std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed());
+        fault_done = true;
+      }
+      if (fault_done && !restart_done && elapsed() >= killed_at + *fault->restart_after) {
+        std::cerr << "telemill demo: restarting " << fault->who << "\n";
+        if (fault->who == "machine") {
+          machine2 = std::make_unique<Child>("machine_site", machine_argv(1), out / "machine_site_restarted.log");
+        } else {
+          const auto left = duration - std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed());
+          station2 = std::make_unique<Child>("operator_station", operator_argv(1, std::max(left, std::chrono::nanoseconds(5s))),
+                                             out / "operator_station_restarted.log");
+        }
+        restart_done = true;
+      }
+      Child& current_station = station2 ? *station2 : *station;
+      const bool station_over = (fault && fault->who == "operator" && !restart_done) ? false : !current_station.running();
+      if (station_over && fault_done && restart_done) break;
+      if (elapsed() > station_deadline) {
+        std::cerr << "telemill demo: the operator station did not finish in time; stopping it\n";
+        current_station.stop(3000ms);
+        break;
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+
+    // Let the machine play out what is still on the link and in its buffer.
+    if (!g_interrupted.load()) std::this_thread::sleep_for(delay + jitter + 2s);
+    Child& current_machine = machine2 ? *machine2 : *machine;
+    current_machine.stop(5000ms);
+    if (station2) station2->stop(3000ms);
+    station->stop(3000ms);
+
+    telemill::demo::SummaryInputs in;
+    in.delay = delay;
+    in.duration = duration;
+    in.station_file = station_summary;
+    in.machine_file = machine2 ? out / "machine_summary_restarted.json" : machine_summary;
+    in.first_machine_file = machine_summary;
+    in.station_exit = station->exit_code().value_or(255);
+    in.machine_exit = current_machine.exit_code().value_or(255);
+    in.fault = fault ? fault->who : std::string();
+    in.restarted = fault && fault->restart_after.has_value();
+    const telemill::demo::Summary s = telemill::demo::merge(in);
+    std::cout << "\n" << s.human << std::flush;
+    if (!o.summary.empty()) {
+      std::ofstream f(o.summary);
+      if (!f) throw std::runtime_error(o.summary + ": cannot write the summary");
+      f << s.json << "\n";
+    }
+    std::ofstream(out / "summary.json") << s.json << "\n";
+    return s.ok ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::cerr << "telemill demo: " << e.what() << "\n";
+    return 2;
+  }
+}

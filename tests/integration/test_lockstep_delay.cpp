@@ -1,0 +1,145 @@
+// The open-loop claim (thesis §3.3.1) in deterministic lock-step time: the
+// link delay changes nothing the operator feels and nothing the machine does,
+// only when it does it. At 0 s, 1.3 s (Moon) and 20 min (Mars) one way:
+//   - the operator's force trace is the same, bit for bit;
+//   - the machine's path is the same path, shifted by the delay, bit for bit;
+//   - the machine follows the virtual tool within the proxy bound.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "lockstep_system.hpp"
+
+namespace telemill::testing {
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  EXPECT_TRUE(in.good()) << p;
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::filesystem::path scratch(const std::string& name) {
+  auto p = std::filesystem::temp_directory_path() /
+           ("telemill-lockstep-" + std::to_string(::getpid()) + "-" + name);
+  std::filesystem::remove_all(p);
+  return p;
+}
+
+struct Runs {
+  LockstepResult zero, moon, mars;
+  std::filesystem::path dir_zero, dir_moon, dir_mars;
+};
+
+const Runs& runs() {
+  static const Runs r = [] {
+    Runs out;
+    LockstepOptions o;
+    o.task = "trace-bump";
+    out.dir_zero = o.record_dir = scratch("zero");
+    o.delay = Nanos{0};
+    out.zero = run_lockstep(o);
+    out.dir_moon = o.record_dir = scratch("moon");
+    o.delay = std::chrono::milliseconds(1300);
+    out.moon = run_lockstep(o);
+    out.dir_mars = o.record_dir = scratch("mars");
+    o.delay = std::chrono::minutes(20);
+    out.mars = run_lockstep(o);
+    return out;
+  }();
+  return r;
+}
+
+TEST(LockstepDelay, OperatorForceTraceIsBitForBitTheSameAtMoonAndMarsDelays) {
+  const Runs& r = runs();
+  const std::string zero = slurp(r.dir_zero / "haptic.csv");
+  ASSERT_GT(zero.size(), 10000u) << "the haptic recording is suspiciously short";
+  EXPECT_EQ(zero, slurp(r.dir_moon / "haptic.csv"));
+  EXPECT_EQ(zero, slurp(r.dir_mars / "haptic.csv"));
+}
+
+TEST(LockstepDelay, StationSendsTheSameSetpointsWhateverTheDelay) {
+  const Runs& r = runs();
+  ASSERT_GT(r.zero.sent.size(), 100u);
+  ASSERT_EQ(r.zero.sent.size(), r.moon.sent.size());
+  ASSERT_EQ(r.zero.sent.size(), r.mars.sent.size());
+  for (std::size_t k = 0; k < r.zero.sent.size(); ++k) {
+    EXPECT_EQ(r.zero.sent[k].p_M, r.moon.sent[k].p_M) << k;
+    EXPECT_EQ(r.zero.sent[k].p_M, r.mars.sent[k].p_M) << k;
+  }
+}
+
+// The machine's table path at delay D, shifted back by D, is the path at 0.
+void expect_same_path_shifted(const LockstepResult& a, const LockstepResult& b, Nanos delay) {
+  std::size_t j = 0;
+  std::size_t compared = 0;
+  for (const auto& s : a.machine) {
+    while (j < b.machine.size() && b.machine[j].t_ns < s.t_ns + delay.count()) ++j;
+    if (j >= b.machine.size()) break;
+    ASSERT_EQ(b.machine[j].t_ns, s.t_ns + delay.count());
+    ASSERT_EQ(s.table_p_M, b.machine[j].table_p_M) << "at t = " << s.t_ns * 1e-9 << " s";
+    ++compared;
+  }
+  EXPECT_GT(compared, a.machine.size() / 2);
+}
+
+TEST(LockstepDelay, MachinePathIsTheSamePathOnlyLater) {
+  const Runs& r = runs();
+  expect_same_path_shifted(r.zero, r.moon, std::chrono::milliseconds(1300));
+  expect_same_path_shifted(r.zero, r.mars, std::chrono::minutes(20));
+}
+
+TEST(LockstepDelay, MachineExecutesEverySetpointAndLosesNoStep) {
+  for (const LockstepResult* res : {&runs().zero, &runs().moon, &runs().mars}) {
+    const MachineCounters& c = res->final_status.counters;
+    EXPECT_EQ(c.received, res->sent.size());
+    EXPECT_EQ(c.executed, res->sent.size());
+    EXPECT_EQ(c.rejected_total, 0u);
+    EXPECT_EQ(c.steps_lost, 0u);
+    EXPECT_GT(c.steps_commanded, 1000u) << "the machine hardly moved: the test would prove nothing";
+  }
+}
+
+TEST(LockstepDelay, MachineFollowsTheVirtualToolWithinTheProxyBound) {
+  const LockstepResult& r = runs().zero;
+  const MachineProfile profile = machine_profile_by_name("sherline-2001");
+  // At every setpoint's playout time the table is where that setpoint put
+  // the virtual tool, within one step plus the interpolation error of one
+  // servo period at full speed (docs/proxy-bound.md).
+  const double step_mm = 1.0 / profile.axis[0].steps_per_mm;
+  const double servo_s = 1e-3;
+  const double bound_mm = std::sqrt(3.0) * (step_mm + profile.axis[0].max_speed_mm_s * servo_s);
+  EXPECT_LE(r.final_status.max_tracking_error_mm, bound_mm);
+
+  // Independently of the machine's own figure: find the playout offset from
+  // the first commanded motion and compare the table at each knot.
+  const Setpoint& first = r.sent.front();
+  std::int64_t offset_ns = -1;
+  for (std::size_t i = 0; i < r.sent.size() && offset_ns < 0; ++i) {
+    if (r.sent[i].p_M == first.p_M) continue;
+    for (const auto& m : r.machine) {
+      if (!(m.commanded_p_M == first.p_M)) {
+        offset_ns = m.t_ns - r.sent[i - 1].source_time_ns;
+        break;
+      }
+    }
+  }
+  ASSERT_GT(offset_ns, 0);
+  double worst = 0.0;
+  std::size_t j = 0;
+  for (const Setpoint& sp : r.sent) {
+    const std::int64_t t_play = sp.source_time_ns + offset_ns;
+    while (j + 1 < r.machine.size() && r.machine[j + 1].t_ns <= t_play) ++j;
+    worst = std::max(worst, (r.machine[j].table_p_M - sp.p_M).norm());
+  }
+  EXPECT_LE(worst, bound_mm + std::sqrt(3.0) * profile.axis[0].max_speed_mm_s * servo_s);
+  RecordProperty("worst_knot_error_um", std::to_string(worst * 1e3));
+}
+
+}  // namespace
+}  // namespace telemill::testing
