@@ -32,6 +32,7 @@ target_link_libraries(telemill_machine_sim PUBLIC telemill::machine_core
 
 add_library(telemill_machine_app
   app/src/app.cpp
+  app/src/path_monitor.cpp
   app/src/setpoint_csv.cpp
   app/src/summary.cpp
 )
@@ -48,6 +49,8 @@ if(TELEMILL_FUZZ)
   target_compile_options(telemill_machine_sim PRIVATE -fsanitize=fuzzer-no-link)
 endif()
 
-add_executable(machine_site main.cpp)
-target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::options
-  CLI11::CLI11 spdlog::spdlog Threads::Threads)
+# The executable is the only part of the machine site that sees DDS.
+add_executable(machine_site main.cpp dds_edge.cpp)
+target_include_directories(machine_site PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::link telemill::options
+  CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)

@@ -18,8 +18,15 @@
 #include <string>
 #include <thread>
 
+#include "dds_edge.hpp"
 #include "telemill/core/clock.hpp"
 #include "telemill/core/profile.hpp"
+#include "telemill/core/scenes.hpp"
+#include "telemill/link/impairment.hpp"
+#include "telemill/link/link_options.hpp"
+#include "telemill/link/machine_link.hpp"
+#include "telemill/link/parse.hpp"
+#include "telemill/machine_site/path_monitor.hpp"
 #include "telemill/machine_site/app.hpp"
 #include "telemill/machine_site/drive_config.hpp"
 #include "telemill/machine_site/queued_sink.hpp"
@@ -33,30 +40,26 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
 
-// "0.3", "0.3s", "300ms"; "auto" gives -1 when allowed.
+// "0.3s", "300ms"; "auto" gives -1 when allowed.
 double parse_seconds(const std::string& text, const std::string& option, bool allow_auto) {
   if (allow_auto && text == "auto") return -1.0;
-  std::string num = text;
-  double scale = 1.0;
-  if (num.size() > 2 && num.substr(num.size() - 2) == "ms") {
-    scale = 1e-3;
-    num.resize(num.size() - 2);
-  } else if (!num.empty() && num.back() == 's') {
-    num.pop_back();
-  }
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(num, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != num.size() || num.empty() || !(v >= 0.0)) {
-    throw std::invalid_argument(option + ": expected a duration such as 0.3s or 300ms" +
-                                std::string(allow_auto ? " or auto" : "") + ", got '" + text + "'");
-  }
-  return v * scale;
+  return telemill::to_seconds(telemill::link::parse_duration(text, option));
 }
+
+// Runs the path monitor after every servo cycle, then whatever hook was there.
+class MonitorHook final : public ms::CycleHook {
+ public:
+  MonitorHook(ms::PathMonitor& m, const ms::MachineCore& core, ms::CycleHook* next) : m_(m), core_(core), next_(next) {}
+  void before_cycle(telemill::MonoTime now) noexcept override {
+    m_.observe(core_);
+    if (next_ != nullptr) next_->before_cycle(now);
+  }
+
+ private:
+  ms::PathMonitor& m_;
+  const ms::MachineCore& core_;
+  ms::CycleHook* next_;
+};
 
 telemill::MachineProfile load_profile(const std::string& arg) {
   const std::filesystem::path p(arg);
@@ -105,6 +108,12 @@ int main(int argc, char** argv) {
   std::string setpoints_file;
   bool no_backlash_comp = false;
   std::vector<double> home_at;
+  std::string link_kind = "none";
+  int domain = 0;
+  std::string transport = "udp";
+  std::string impair;
+  std::string qos_file;
+  std::string scene;
 
   cli.add_option("--profile", profile_arg, "machine profile name (config/machines/NAME.toml) or file")
       ->capture_default_str();
@@ -130,6 +139,14 @@ int main(int argc, char** argv) {
   cli.add_option("--home", home_at, "zero at this reference X Y Z before replaying (default: first setpoint)")
       ->expected(3);
   cli.add_flag("--no-backlash-comp", no_backlash_comp, "run without backlash compensation");
+  cli.add_option("--link", link_kind, "none: no transport (use --setpoints); dds: the operator station over DDS")
+      ->check(CLI::IsMember({"none", "dds"}))
+      ->capture_default_str();
+  cli.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  cli.add_option("--transport", transport, "DDS transport: udp or shm")->capture_default_str();
+  cli.add_option("--impair", impair, "link impairment of what this side receives, e.g. delay=250ms,jitter=20ms,loss=1%");
+  cli.add_option("--qos", qos_file, "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
+  cli.add_option("--scene", scene, "the part, for the path monitor's stencil check (analytic scene name)");
   CLI11_PARSE(cli, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -149,7 +166,12 @@ int main(int argc, char** argv) {
 
     telemill::SteadyClock clock;
     ms::QueuedStatusSink sink;
-    ms::MachineSiteApp app(profile, cfg, ms::make_backend(backend, drive, clock.now()), sink, clock);
+    ms::TeeStatusSink tee(sink);
+    ms::MachineSiteApp app(profile, cfg, ms::make_backend(backend, drive, clock.now()), tee, clock);
+
+    std::shared_ptr<const telemill::Stencil> stencil;
+    if (!scene.empty()) stencil = telemill::make_analytic_scene(telemill::analytic_scene_info(scene, profile));
+    ms::PathMonitor monitor(profile, profile.update_period_s(), stencil);
     spdlog::info("machine site: profile {} ({}), backend {}, drive {}, servo {} Hz, status {} Hz, latency {}",
                  profile.name, profile.description, backend, drive_path.string(), servo_rate_hz, status_rate_hz,
                  cfg.playout_latency_s < 0 ? std::string("auto") : std::to_string(cfg.playout_latency_s) + " s");
@@ -181,6 +203,25 @@ int main(int argc, char** argv) {
       end = replay->end_time() + telemill::seconds_to_nanos(2.0 + std::max(0.0, cfg.playout_latency_s));
     }
     if (duration_s >= 0.0) end = start + telemill::seconds_to_nanos(duration_s);
+    MonitorHook monitor_hook(monitor, app.core(), replay ? &*replay : nullptr);
+    app.set_cycle_hook(&monitor_hook);
+
+    ms::LatencyObserver latency;
+    ms::WatchedInbox watched(app.inbox());
+    std::unique_ptr<telemill::link::MachineLink> link;
+    if (link_kind == "dds") {
+      telemill::link::LinkOptions lo;
+      lo.domain_id = domain;
+      lo.machine_id = machine_id;
+      lo.qos_file = qos_file;
+      lo.transport = telemill::link::parse_transport(transport);
+      lo.impairment = telemill::link::parse_impairment_spec(impair);
+      lo.impairment_layer = true;
+      link = std::make_unique<telemill::link::MachineLink>(lo, watched, &latency);
+      tee.attach(link.get());
+      spdlog::info("link: DDS domain {}, machine id {}, {}, impairment: {}", domain, machine_id, transport,
+                   telemill::link::describe(lo.impairment));
+    }
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -210,6 +251,14 @@ int main(int argc, char** argv) {
     }
     servo_stop.store(true);
     servo.join();
+    tee.attach(nullptr);
+    nlohmann::json link_json = nlohmann::json::object();
+    if (link) {
+      link_json = ms::link_stats_json(link->stats());
+      link.reset();  // before the app it delivers into
+      link_json["latency_ms"] = latency.json();
+      link_json["first_lost_mono_s"] = watched.first_lost_mono_s();
+    }
     log_acks(sink);
 
     const telemill::MachineStatus& fin = app.core().status();
@@ -223,7 +272,18 @@ int main(int argc, char** argv) {
     if (!summary_file.empty()) {
       std::ofstream out(summary_file);
       if (!out) throw std::runtime_error(summary_file + ": cannot write the summary");
-      out << ms::summary_json(fin, loop, app.backend().cycle_stats(), profile.name, backend) << "\n";
+      nlohmann::json j = nlohmann::json::parse(ms::summary_json(fin, loop, app.backend().cycle_stats(), profile.name, backend));
+      const ms::MonitorCounts& mc = monitor.counts();
+      j["monitor"] = {{"cycles", mc.cycles},
+                      {"envelope_violations", mc.envelope_violations},
+                      {"limit_violations", mc.limit_violations},
+                      {"stencil_violations", mc.stencil_violations},
+                      {"stencil_checked", stencil != nullptr},
+                      {"max_speed_ratio", mc.max_speed_ratio},
+                      {"max_accel_ratio", mc.max_accel_ratio}};
+      j["link"] = link_json;
+      j["max_tracking_error_incl_takeup_mm"] = app.core().max_tracking_error_incl_takeup_mm();
+      out << j.dump(2) << "\n";
     }
     return 0;
   } catch (const std::exception& e) {

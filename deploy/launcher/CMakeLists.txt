@@ -7,4 +7,4 @@ add_executable(telemill-demo
   summary.cpp
 )
 target_include_directories(telemill-demo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(telemill-demo PRIVATE telemill::link telemill::core CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)
+target_link_libraries(telemill-demo PRIVATE telemill::link telemill::operator_station telemill::core CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)

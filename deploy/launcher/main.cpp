@@ -4,6 +4,7 @@
 // operator run its task, then stops both and merges what they report.
 
 #include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -21,6 +22,7 @@
 #include "process.hpp"
 #include "summary.hpp"
 #include "telemill/link/parse.hpp"
+#include "telemill/operator_station/tasks.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -36,6 +38,8 @@ struct Options {
   std::string delay{"250ms"};
   std::string jitter{"0"};
   std::string jitter_dist{"normal"};
+  std::string jitter_order{"fifo"};
+  std::string jitter_max;
   std::string loss{"0"};
   double burst{1.0};
   std::string reorder{"0"};
@@ -58,7 +62,8 @@ struct Options {
 };
 
 std::string impairment_spec(const Options& o, std::chrono::nanoseconds stall_at, std::chrono::nanoseconds stall_for) {
-  std::string s = "delay=" + o.delay + ",jitter=" + o.jitter + ",dist=" + o.jitter_dist + ",loss=" + o.loss +
+  std::string s = "delay=" + o.delay + ",jitter=" + o.jitter + ",dist=" + o.jitter_dist + ",order=" + o.jitter_order +
+                  (o.jitter_max.empty() ? std::string() : ",jitter_max=" + o.jitter_max) + ",loss=" + o.loss +
                   ",burst=" + std::to_string(o.burst) + ",reorder=" + o.reorder + ",seed=" + std::to_string(o.seed);
   if (stall_for.count() > 0) {
     s += ",stall_after=" + telemill::link::format_duration(stall_at) +
@@ -102,6 +107,10 @@ int main(int argc, char** argv) {
   cli.add_option("--jitter", o.jitter, "delay jitter (e.g. 50ms)")->capture_default_str();
   cli.add_option("--jitter-dist", o.jitter_dist, "jitter distribution: normal, uniform, exponential, pareto")
       ->capture_default_str();
+  cli.add_option("--jitter-order", o.jitter_order,
+                 "fifo: packets never overtake (a queue); free: each packet delayed on its own (reorders)")
+      ->capture_default_str();
+  cli.add_option("--jitter-max", o.jitter_max, "cap on the extra delay of one packet (default 10 x jitter)");
   cli.add_option("--loss", o.loss, "random packet loss (0.03 or 3%)")->capture_default_str();
   cli.add_option("--burst", o.burst, "mean packets lost per loss event")->capture_default_str();
   cli.add_option("--reorder", o.reorder, "probability that a packet is held back and overtaken")->capture_default_str();
@@ -154,8 +163,8 @@ int main(int argc, char** argv) {
       std::vector<std::string> a = {(bin / "machine_site").string(), "--profile", o.profile, "--playout-latency",
                                     o.playout, "--summary",
                                     (incarnation == 0 ? machine_summary : out / "machine_summary_restarted.json").string()};
-      if (!o.scene.empty()) a.insert(a.end(), {"--scene", o.scene});
-      else a.insert(a.end(), {"--task-scene", o.task});
+      // The machine site checks its path against the same part (defense in depth).
+      a.insert(a.end(), {"--scene", o.scene.empty() ? telemill::default_scene_for_task(o.task) : o.scene});
       a.insert(a.end(), link_args.begin(), link_args.end());
       return a;
     };
@@ -194,6 +203,7 @@ int main(int argc, char** argv) {
     bool fault_done = !fault.has_value();
     bool restart_done = !(fault && fault->restart_after);
     std::chrono::nanoseconds killed_at{0};
+    double kill_mono_s = -1.0;
 
     while (!g_interrupted.load()) {
       if (!fault_done && elapsed() >= fault->at) {
@@ -201,6 +211,9 @@ int main(int argc, char** argv) {
         std::cerr << "\ntelemill demo: fault test: SIGKILL " << victim.name() << " (pid " << victim.pid() << ") at "
                   << telemill::link::format_duration(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed()))
                   << "\n";
+        timespec now{};
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        kill_mono_s = static_cast<double>(now.tv_sec) + static_cast<double>(now.tv_nsec) * 1e-9;
         victim.signal(SIGKILL);
         victim.wait_for(5000ms);
         killed_at = std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed());
@@ -245,6 +258,7 @@ int main(int argc, char** argv) {
     in.machine_exit = current_machine.exit_code().value_or(255);
     in.fault = fault ? fault->who : std::string();
     in.restarted = fault && fault->restart_after.has_value();
+    in.kill_mono_s = kill_mono_s;
     const telemill::demo::Summary s = telemill::demo::merge(in);
     std::cout << "\n" << s.human << std::flush;
     if (!o.summary.empty()) {

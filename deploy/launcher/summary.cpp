@@ -86,6 +86,13 @@ Summary merge(const SummaryInputs& in) {
                {"lost_events_at_station", u64(st, "link.lost_events")},
                {"regained_events_at_station", u64(st, "link.regained_events")},
                {"lost_events_at_machine", u64(ma, "link.lost_events")}};
+  // How long after the kill the other side said so (same host, same clock).
+  if (in.kill_mono_s > 0) {
+    const json& other = in.fault == "machine" ? st : ma;
+    const double lost_at = num(other, "link.first_lost_mono_s");
+    s["link"][in.fault == "machine" ? "station_detect_s" : "machine_detect_s"] =
+        lost_at > 0 ? lost_at - in.kill_mono_s : -1.0;
+  }
 
   s["machine"] = {{"steps_lost", u64(ma, "counters.steps_lost")},
                   {"steps_commanded", u64(ma, "counters.steps_commanded")},

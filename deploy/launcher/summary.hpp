@@ -19,6 +19,7 @@ struct SummaryInputs {
   int machine_exit{0};
   std::string fault;  // "", "machine" or "operator"
   bool restarted{false};
+  double kill_mono_s{-1.0};  // CLOCK_MONOTONIC of the fault, when there was one
 };
 
 struct Summary {

@@ -77,9 +77,16 @@ std::unique_ptr<StationRun> make_run(const RunSpec& spec, SetpointSink* observer
   run->duration_s = spec.duration_s > 0.0 ? spec.duration_s : task_len;
 
   run->mill = std::make_unique<LoopbackMill>(run->machine, spec.loopback_delay_periods);
-  run->tee = std::make_unique<TeeSetpointSink>(*run->mill, observer);
-  run->app = std::make_unique<OperatorStationApp>(cfg, run->stencil, run->task.start_M, factory, *run->tee,
-                                                  *run->mill, spec.lockstep ? TimingMode::lockstep : TimingMode::realtime);
+  const bool external = spec.external_setpoints != nullptr || spec.external_commands != nullptr;
+  if (external && (spec.external_setpoints == nullptr || spec.external_commands == nullptr)) {
+    throw ConfigError("link: external_setpoints and external_commands must be given together");
+  }
+  SetpointSink& setpoints = external ? *spec.external_setpoints : static_cast<SetpointSink&>(*run->mill);
+  CommandSink& commands = external ? *spec.external_commands : static_cast<CommandSink&>(*run->mill);
+  run->tee = std::make_unique<TeeSetpointSink>(setpoints, observer);
+  run->app = std::make_unique<OperatorStationApp>(cfg, run->stencil, run->task.start_M, factory, *run->tee, commands,
+                                                  spec.lockstep ? TimingMode::lockstep : TimingMode::realtime);
+  if (external) return run;
   run->mill->attach(&run->app->inbox(), &run->app->clock());
   if (spec.lockstep && spec.loopback_status_hz > 0.0) {
     LoopbackMill* mill = run->mill.get();

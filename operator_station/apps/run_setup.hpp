@@ -48,6 +48,11 @@ struct RunSpec {
   // Lock-step only: how often the loopback mill reports status on its own
   // (a real machine reports periodically, not only on receipt).
   double loopback_status_hz{10.0};
+  // The link (DDS, or an in-process simulated link): when set, setpoints and
+  // machine commands go there instead of the loopback mill, and the loopback
+  // neither reports status nor is attached to the inbox.
+  SetpointSink* external_setpoints{nullptr};
+  CommandSink* external_commands{nullptr};
 };
 
 // Forwards every setpoint to the loopback mill and, if set, to an observer.
@@ -73,7 +78,7 @@ struct StationRun {
   TaskScript task;
   double duration_s{0.0};
   bool path_fits_workspace{true};
-  std::unique_ptr<LoopbackMill> mill;
+  std::unique_ptr<LoopbackMill> mill;  // standalone machine; unused when the link is external
   std::unique_ptr<TeeSetpointSink> tee;
   std::unique_ptr<OperatorStationApp> app;
   SimulatedOperatorDevice* sim{nullptr};  // set for the sim backend

@@ -63,7 +63,7 @@ TEST_P(CoreProperty, NeverInsideNeverOutsideNeverOverLimits) {
   const int N = trajectories();
   constexpr int kSteps = 12;
   const double shell = std::max(kSteps * vT.maxCoeff(), 0.5);
-  long steps = 0, contacts = 0, braking = 0, moving_starts = 0;
+  long steps = 0, contacts = 0, braking = 0, moving_starts = 0, brake_outs = 0;
   for (int traj = 0; traj < N; ++traj) {
     const VirtualToolModel& model = (traj % 2 == 0) ? sliding : sticking;
     // Start: a free point near the obstacle, at rest or (when the state
@@ -115,8 +115,30 @@ TEST_P(CoreProperty, NeverInsideNeverOutsideNeverOverLimits) {
             << "swept move enters the stencil: traj " << traj << " " << p0.transpose() << " -> " << p1.transpose();
       }
     }
+    // The braking invariant, checked directly: wherever the trajectory
+    // ended, direction-preserving braking (what the machine does on a hold)
+    // stops the tool within the limits without entering the stencil or
+    // leaving the envelope.
+    if (traj % 4 == 0) {
+      Eigen::Vector3d p = vt.p_M.v, s = vt.step_M.v;
+      for (int k = 0; k < 1000 && s.norm() > 0.0; ++k) {
+        const Eigen::Vector3d next = brake_step(s, aT2);
+        const Eigen::Vector3d q = p + next;
+        for (int i = 0; i < 3; ++i) {
+          ASSERT_LE(std::abs(next[i] - s[i]), aT2[i] * (1 + kLimitCheckRelTol) + 1e-15);
+        }
+        ASSERT_GE(test::sweep_clearance(info, p, q, 8), -kTol) << "braking enters the stencil: traj " << traj;
+        ASSERT_TRUE((q.array() >= lo.array() - kTol).all() && (q.array() <= hi.array() + kTol).all())
+            << "braking leaves the envelope: traj " << traj;
+        p = q;
+        s = next;
+      }
+      ASSERT_EQ(s.norm(), 0.0);
+      ++brake_outs;
+    }
   }
   RecordProperty("trajectories", N);
+  RecordProperty("brake_outs", static_cast<int>(brake_outs));
   RecordProperty("steps", static_cast<int>(steps));
   std::printf("%s/%s: %d trajectories, %ld steps, %ld in contact, %ld braking, %ld moving starts\n",
               GetParam().profile.c_str(), GetParam().scene.c_str(), N, steps, contacts, braking, moving_starts);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "lockstep_system.hpp"
+#include "proxy_bound.hpp"
 
 namespace telemill::testing {
 namespace {
@@ -108,16 +109,15 @@ TEST(LockstepDelay, MachineExecutesEverySetpointAndLosesNoStep) {
 TEST(LockstepDelay, MachineFollowsTheVirtualToolWithinTheProxyBound) {
   const LockstepResult& r = runs().zero;
   const MachineProfile profile = machine_profile_by_name("sherline-2001");
-  // At every setpoint's playout time the table is where that setpoint put
-  // the virtual tool, within one step plus the interpolation error of one
-  // servo period at full speed (docs/proxy-bound.md).
-  const double step_mm = 1.0 / profile.axis[0].steps_per_mm;
-  const double servo_s = 1e-3;
-  const double bound_mm = std::sqrt(3.0) * (step_mm + profile.axis[0].max_speed_mm_s * servo_s);
+  // Outside backlash take-ups the table is within the proxy bound of the
+  // path (docs/proxy-bound.md), and the path is the virtual tool's.
+  const double bound_mm = proxy_bound_mm("sherline-2001");
   EXPECT_LE(r.final_status.max_tracking_error_mm, bound_mm);
+  const double servo_s = 1e-3;
 
   // Independently of the machine's own figure: find the playout offset from
-  // the first commanded motion and compare the table at each knot.
+  // the first commanded motion and compare the commanded path at each knot
+  // (the table adds the bound above, and backlash take-ups).
   const Setpoint& first = r.sent.front();
   std::int64_t offset_ns = -1;
   for (std::size_t i = 0; i < r.sent.size() && offset_ns < 0; ++i) {
@@ -135,9 +135,11 @@ TEST(LockstepDelay, MachineFollowsTheVirtualToolWithinTheProxyBound) {
   for (const Setpoint& sp : r.sent) {
     const std::int64_t t_play = sp.source_time_ns + offset_ns;
     while (j + 1 < r.machine.size() && r.machine[j + 1].t_ns <= t_play) ++j;
-    worst = std::max(worst, (r.machine[j].table_p_M - sp.p_M).norm());
+    worst = std::max(worst, (r.machine[j].commanded_p_M - sp.p_M).norm());
   }
-  EXPECT_LE(worst, bound_mm + std::sqrt(3.0) * profile.axis[0].max_speed_mm_s * servo_s);
+  // The offset found is late by up to one servo period, and the knot falls
+  // between two servo samples: at most two servo periods of travel.
+  EXPECT_LE(worst, 2.0 * std::sqrt(3.0) * profile.axis[0].max_speed_mm_s * servo_s + 1e-9);
   RecordProperty("worst_knot_error_um", std::to_string(worst * 1e3));
 }
 

@@ -552,3 +552,24 @@ TEST(LinkImpairmentProcesses, InjectedDelayIsApplied) {
   std::lock_guard<std::mutex> lk2(inbox.mu);
   expect_in_order(inbox.setpoints, 500, 1);
 }
+
+// ------------------------------------------------------------ profiles
+
+TEST(LinkProfiles, LoadedThroughTheEnvironmentVariable) {
+  ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", default_qos_file().c_str(), 1);
+  RecordingMachineInbox inbox;
+  EXPECT_NO_THROW({ MachineLink link(options(123), inbox); });
+  ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+}
+
+TEST(LinkProfiles, MissingFileIsNamed) {
+  RecordingMachineInbox inbox;
+  LinkOptions o = options(124);
+  o.qos_file = "no-such-dir/telemill_link.xml";
+  try {
+    MachineLink link(o, inbox);
+    ADD_FAILURE() << "a missing QoS file was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-dir/telemill_link.xml"), std::string::npos) << e.what();
+  }
+}

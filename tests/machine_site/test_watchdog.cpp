@@ -1,9 +1,10 @@
 // Playout and watchdog: constant latency on the machine clock, late bursts
-// never executed faster than planned, a stream that stops mid-move ends in a
-// controlled stop within a_max reported as HOLD, and a stream that comes back
-// with a jump is refused.
+// never executed faster than planned, a stream that stops mid-move ends in
+// the operator station's discrete braking (within a_max) reported as HOLD,
+// and a stream that comes back with a jump is refused.
 
 #include "support.hpp"
+#include "telemill/core/speed_limit.hpp"
 
 namespace telemill::machine_site::test {
 namespace {
@@ -54,24 +55,38 @@ TEST(Watchdog, StreamStopsMidMoveStopsWithinAccelAndHolds) {
   EXPECT_EQ(h.counters().holds, 1u);
   EXPECT_EQ(h.counters().executed, sps.size());
   EXPECT_EQ(h.core().commanded_v_M().norm(), 0.0);
-  // After the last setpoint: deceleration within a_max on every axis in
-  // every servo period, and no axis reverses (the direction is kept).
-  const double dt = 1e-3;
+  // After the last setpoint: the station's discrete braking, one brake step
+  // per stream period T, so the velocity changes by at most a_max T per axis
+  // at a knot, and no axis reverses (the direction is kept).
+  const std::int64_t per_ns = sps[1].period_ns;
+  const double per_s = static_cast<double>(per_ns) / 1e9;
   bool decelerated = false;
   for (std::size_t k = 1; k < v.size(); ++k) {
     if (executed[k - 1] < sps.size()) continue;
     for (int i = 0; i < 3; ++i) {
       const double dv = v[k][i] - v[k - 1][i];
-      EXPECT_LE(std::fabs(dv), 14.0 * dt * (1 + 1e-9) + 1e-12) << "axis " << i << " tick " << k;
+      EXPECT_LE(std::fabs(dv), 14.0 * per_s * (1 + 1e-9) + 1e-12) << "axis " << i << " tick " << k;
       EXPECT_GE(v[k][i] * v[k - 1][i], -1e-12) << "reversal on axis " << i;
     }
     if (v[k].norm() < v[k - 1].norm()) decelerated = true;
   }
   EXPECT_TRUE(decelerated);
-  // Stopped v^2 / (2 a) beyond the last setpoint along the same line.
+  // Stopped where repeated brake_step from the last step stops, on the same
+  // line: short of the continuous v^2 / (2 a) by up to about v T / 2.
+  const StepLimits lim = make_step_limits(h.profile().max_speed_mm_s(), h.profile().max_accel_mm_s2(), per_s);
+  Eigen::Vector3d stop = sps.back().p_M.v;
+  int brake_steps = 0;
+  for (Eigen::Vector3d s = brake_step(sps.back().p_M.v - sps[sps.size() - 2].p_M.v, lim.max_dstep_mm);
+       s != Eigen::Vector3d::Zero(); s = brake_step(s, lim.max_dstep_mm)) {
+    stop += s;
+    ++brake_steps;
+  }
+  EXPECT_GT(brake_steps, 1);
+  EXPECT_LE((h.core().commanded_p_M().v - stop).norm(), 1e-9);
   const MachineVec over = h.core().commanded_p_M() - sps.back().p_M;
   const double vx = 1.4;
-  EXPECT_NEAR(over.x(), vx * vx / (2 * 14.0), 2e-3);
+  EXPECT_LE(over.x(), vx * vx / (2 * 14.0) + 1e-9);
+  EXPECT_GE(over.x(), vx * vx / (2 * 14.0) - vx * per_s / 2 - 1e-6);
   EXPECT_NEAR(over.y(), over.x(), 1e-9);
   EXPECT_NEAR(over.z(), 0.5 * over.x(), 1e-9);
   // The table stops too, with nothing lost.

@@ -38,7 +38,7 @@ inline TestPart v_corner() {
   return {"sharp concave corner", {extrude_xz(poly, -8, 8)}, {-6, -6, 3}, {6, 6, 16}};
 }
 
-// A wavy relief; cells x cells grid: 2 cells^2 + 8 cells triangles.
+// A wavy relief on a cells x cells grid, floor gridded too: 4 cells^2 + 8 cells triangles.
 inline TriangleMesh wavy_block(int cells, double size_mm = 50.0) {
   const double h = size_mm / 2;
   return heightfield_solid(-h, h, -h, h, cells, cells, 0.0, [](double x, double y) {
@@ -47,8 +47,8 @@ inline TriangleMesh wavy_block(int cells, double size_mm = 50.0) {
 }
 
 inline TestPart big_wavy() {
-  // 708 x 708 cells: 1,008,192 triangles.
-  return {"wavy relief, 1M triangles", {wavy_block(708)}, {-20, -20, 3}, {20, 20, 14}};
+  // 500 x 500 cells: 1,004,000 triangles.
+  return {"wavy relief, 1M triangles", {wavy_block(500)}, {-20, -20, 3}, {20, 20, 14}};
 }
 
 }  // namespace telemill::mesh::testing

@@ -58,7 +58,7 @@ WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std:
     const MachinePoint target(Eigen::Vector3d(vt.v + d));
     MachinePoint out;
     const Status st = s.nearest_free(vt, target, out);
-    EXPECT_EQ(st, Status::ok) << part.name << " step " << k;
+    EXPECT_EQ(st, Status::ok) << part.name << " step " << k << " from " << vt.v.transpose() << " collides " << s.collides(vt) << " shrunk " << shrunk.collides(vt);
     if (st != Status::ok) break;
     const bool straight_free = !s.sweep_collides(vt, target);
     if (straight_free) {

@@ -1,6 +1,7 @@
 // Mesh stencil queries and remediation on fixed parts.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "telemill/mesh/mesh_stencil.hpp"
@@ -75,8 +76,8 @@ TEST(MeshStencil, PlaneStopsTheTip) {
 TEST(MeshStencil, BadInputs) {
   tmm::MeshStencil s({tmm::box_mesh({-1, -1, 0}, {1, 1, 1})}, ball(), 0.0, "box");
   MachinePoint out(7, 7, 7);
-  EXPECT_EQ(s.nearest_free(MachinePoint(NAN, 0, 5), MachinePoint(0, 0, 5), out), Status::non_finite_input);
+  EXPECT_EQ(s.nearest_free(MachinePoint(std::numeric_limits<double>::quiet_NaN(), 0, 5), MachinePoint(0, 0, 5), out), Status::non_finite_input);
   EXPECT_EQ(s.nearest_free(MachinePoint(0, 0, 0.5), MachinePoint(0, 0, 5), out), Status::infeasible);
   EXPECT_EQ(out, MachinePoint(7, 7, 7));
-  EXPECT_TRUE(s.collides(MachinePoint(0, INFINITY, 5)));
+  EXPECT_TRUE(s.collides(MachinePoint(0, std::numeric_limits<double>::infinity(), 5)));
 }

@@ -58,6 +58,17 @@ void load_profiles_once(const std::string& file) {
   static std::set<std::string> loaded;
   if (loaded.count(file) != 0) return;
   auto* factory = dds::DomainParticipantFactory::get_instance();
+  // The factory loads FASTRTPS_DEFAULT_PROFILES_FILE by itself; loading it a
+  // second time would fail on duplicate profile names.
+  const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  if (env != nullptr && file == env) {
+    if (factory->load_profiles() != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("link: cannot load the Fast DDS QoS profiles in '" + file +
+                               "' (named by FASTRTPS_DEFAULT_PROFILES_FILE; missing file or invalid XML)");
+    }
+    loaded.insert(file);
+    return;
+  }
   if (factory->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("link: cannot load the Fast DDS QoS profiles in '" + file +
                              "' (missing file or invalid XML; see the Fast DDS log above)");

@@ -160,14 +160,16 @@ MeshStencil::MeshStencil(const std::vector<TriangleMesh>& bodies, const ToolShap
 
 MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool, double plane_z_mm,
                          std::string description, MeshStencilOptions options)
-    : bvh_(std::move(triangles)), tool_(tool), touch_tool_(tool.eroded(kTouchMm)), plane_z_mm_(plane_z_mm), description_(std::move(description)),
+    : bvh_(std::move(triangles)), tool_(tool), touch_tool_(tool.eroded(kTouchMm)),
+      verify_tool_(tool.eroded(0.5 * kTouchMm)),
+      start_tool_(tool.eroded(1e-6)), plane_z_mm_(plane_z_mm), description_(std::move(description)),
       opt_(options) {
   if (!std::isfinite(plane_z_mm)) throw std::invalid_argument("stencil: tooling plane z is not finite");
   if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1 || opt_.max_iterations > 32) throw std::invalid_argument("stencil: bad options");
 }
 
-bool MeshStencil::surface_hit(const Eigen::Vector3d& p) const noexcept {
-  const ToolCore core = touch_tool_.at(p);
+bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
+  const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
   return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= below; },
                     [&](const Triangle& t) {
@@ -175,8 +177,12 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p) const noexcept {
       });
 }
 
-bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept {
-  const ToolCore core = touch_tool_.at(a);
+bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept {
+  // The end is tested on its own too: a move tangent to a face makes the
+  // swept hull flat, where GJK's answer is least accurate (to ~1e-7 mm);
+  // the static test is well conditioned, and the next step starts there.
+  if (surface_hit(b, tool)) return true;
+  const ToolCore core = tool.at(a);
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
   return bvh_.visit(
@@ -235,13 +241,19 @@ bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
   return winding(dir(2)) != 0;
 }
 
+Eigen::Vector3d MeshStencil::core_middle(const Eigen::Vector3d& tip) const noexcept {
+  return Eigen::Vector3d(tip.x(), tip.y(), tip.z() + 0.5 * (touch_tool_.z0_mm + touch_tool_.z1_mm));
+}
+
 bool MeshStencil::collides(const MachinePoint& p_M) const noexcept {
   if (!p_M.all_finite()) return true;
   if (p_M.z() < plane_z_mm_ - kTouchMm) return true;
   if (bvh_.empty()) return false;
-  if (surface_hit(p_M.v)) return true;
+  if (surface_hit(p_M.v, touch_tool_)) return true;
   // Touching no surface: the tool is wholly outside or wholly inside a solid.
-  return inside_solid(p_M.v);
+  // Ask at the middle of the core, which is then off every surface (the tip
+  // itself may lie exactly on a face the tool merely touches).
+  return inside_solid(core_middle(p_M.v));
 }
 
 bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_M) const noexcept {
@@ -250,8 +262,8 @@ bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_
   if (bvh_.empty()) return false;
   // A connected swept volume that meets no surface lies wholly inside or
   // wholly outside: the start decides.
-  if (swept_hit(a_M.v, b_M.v)) return true;
-  return inside_solid(a_M.v);
+  if (swept_hit(a_M.v, b_M.v, touch_tool_)) return true;
+  return inside_solid(core_middle(a_M.v));
 }
 
 double MeshStencil::clearance_mm(const MachinePoint& p_M, double max_mm) const noexcept {
@@ -286,7 +298,9 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       normal = Eigen::Vector3d::UnitZ();
     }
   }
-  const ToolCore touch_a = touch_tool_.at(a);
+  // Candidates are judged with the stricter verification tool, so the
+  // search never settles where the final check would refuse it.
+  const ToolCore touch_a = verify_tool_.at(a);
   bvh_.visit(
       [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
         return box_distance(touch_a, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= kContactEpsMm;
@@ -320,8 +334,10 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
           // decreasing it never will, so this triangle is never met.
           // A move projected onto a contact plane keeps a rounding-level
           // approach rate; below 1e-9 mm over the whole move it is tangent.
+          // A tangent move may not carry a touching start below half the
+          // touch tolerance: f(1) >= f(0) - rate by convexity.
           const double rate = -d.dot(n);
-          if (rate <= 1e-9) {
+          if (rate <= 0.0 || (rate <= 1e-9 && f - rate >= -0.25 * kTouchMm)) {
             lam = 1.0;
             break;
           }
@@ -347,7 +363,10 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   if (!from_M.all_finite() || !target_M.all_finite()) return Status::non_finite_input;
   const Eigen::Vector3d from = from_M.v;
   const Eigen::Vector3d target = target_M.v;
-  if (from.z() < plane_z_mm_ - kTouchMm || surface_hit(from)) return Status::infeasible;
+  // The start is accepted up to 1e-6 mm of overlap: results are verified
+  // with a margin, but GJK near flat (tangent) configurations is only good
+  // to ~1e-7 mm, and refusing a start that close would freeze the tool.
+  if (from.z() < plane_z_mm_ - kTouchMm || surface_hit(from, start_tool_)) return Status::infeasible;
   Eigen::Vector3d x = from;
   Eigen::Vector3d goal = target;
   // Contacts met so far: a normal and what it belongs to (a triangle, or the
@@ -404,19 +423,19 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // chord dips in by its sagitta: lift the end off the surface along the
   // contact normal just enough (bisected to a few percent), or, if that
   // fails, stop at the chord's first contact, whichever is nearer the target.
-  if (swept_hit(from, x)) {
+  if (swept_hit(from, x, verify_tool_)) {
     Eigen::Vector3d n;
     const Triangle* owner = nullptr;
     const double lam = first_contact(from, x, n, owner);
     Eigen::Vector3d best = from + lam * (x - from);
-    if (swept_hit(from, best)) best = from;
+    if (swept_hit(from, best, verify_tool_)) best = from;
     Eigen::Vector3d up = Eigen::Vector3d::Zero();
     for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
     if (up.squaredNorm() > 1e-12) {
       up.normalize();
       auto clear = [&](double h) {
         const Eigen::Vector3d q = x + h * up;
-        return !surface_hit(q) && !swept_hit(from, q);
+        return !surface_hit(q, verify_tool_) && !swept_hit(from, q, verify_tool_);
       };
       const double reach = (x - from).norm();
       double lo = 0.0, hi = 1e-6;
@@ -438,7 +457,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     for (int i = nw - 2; i >= 0; --i) {
       const Eigen::Vector3d& q = waypoints[static_cast<std::size_t>(i)];
       if ((q - target).squaredNorm() >= (best - target).squaredNorm()) continue;
-      if (!swept_hit(from, q)) {
+      if (!swept_hit(from, q, verify_tool_)) {
         best = q;
         break;
       }

@@ -70,7 +70,7 @@ TriangleMesh parse_binary(std::string_view bytes, const std::string& name) {
     const char* rec = bytes.data() + 84 + std::size_t{t} * 50;
     for (int c = 0; c < 3; ++c) {
       const char* v = rec + 12 + 12 * c;
-      corners.emplace_back(double{read_f32_le(v)}, double{read_f32_le(v + 4)}, double{read_f32_le(v + 8)});
+      corners.emplace_back(static_cast<double>(read_f32_le(v)), static_cast<double>(read_f32_le(v + 4)), static_cast<double>(read_f32_le(v + 8)));
     }
   }
   check_finite(corners, name);

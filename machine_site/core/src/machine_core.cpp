@@ -38,8 +38,8 @@ MachineCore::MachineCore(const MachineProfile& profile, const CoreConfig& cfg, D
       status_period_(seconds_to_nanos(1.0 / cfg.status_rate_hz)),
       validator_(StreamLimits::from(cfg, profile)),
       latency_(cfg.playout_latency_s),
-      traj_(field(profile, &AxisProfile::max_accel_mm_s2), field(profile, &AxisProfile::min_mm),
-            field(profile, &AxisProfile::max_mm)),
+      traj_(field(profile, &AxisProfile::max_speed_mm_s), field(profile, &AxisProfile::max_accel_mm_s2),
+            field(profile, &AxisProfile::min_mm), field(profile, &AxisProfile::max_mm)),
       backlash_(make_backlash(profile, cfg)) {
   // Until homed the position is unknown; the path sits at the envelope's
   // centre only so that the numbers are finite.
@@ -91,10 +91,16 @@ Status MachineCore::step(MonoTime now) noexcept {
   }
 
   // Tracking error: the table against the path position planned for now.
+  // While a backlash gap is being taken up (and a few ms after, while the
+  // impact decays) the table stands still by design: that is reported apart,
+  // so the proxy bound (docs/proxy-bound.md) is checked where it applies.
+  if (backlash_.slewing(0) || backlash_.slewing(1) || backlash_.slewing(2)) last_takeup_ = now;
   if (have_c_at_now_ && fb_.table_measured &&
       (state_ == MachineState::running || state_ == MachineState::hold)) {
     Eigen::Vector3d table(fb_.axis[0].table_mm, fb_.axis[1].table_mm, fb_.axis[2].table_mm);
-    max_tracking_error_mm_ = std::max(max_tracking_error_mm_, (table - c_at_now_M_.v).norm());
+    const double err = (table - c_at_now_M_.v).norm();
+    max_tracking_error_incl_takeup_mm_ = std::max(max_tracking_error_incl_takeup_mm_, err);
+    if (now - last_takeup_ > kTakeupSettle) max_tracking_error_mm_ = std::max(max_tracking_error_mm_, err);
   }
 
   // 2. Peer liveliness.
@@ -201,7 +207,7 @@ void MachineCore::handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now)
   first.sequence = sp.sequence;
   first.play_ns = rx.ns + seconds_to_nanos(latency_s_).count();
   playout_.clear();
-  traj_.start_stream(first);
+  traj_.start_stream(first, validator_.period_ns());
   state_ = MachineState::running;
   reason_ = Reason::none;
 }
@@ -323,6 +329,7 @@ CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept
       state_ = MachineState::ready;
       reason_ = Reason::none;
       max_tracking_error_mm_ = 0.0;
+      max_tracking_error_incl_takeup_mm_ = 0.0;
       have_c_at_now_ = false;
       return accept();
     }

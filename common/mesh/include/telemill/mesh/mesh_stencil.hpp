@@ -72,8 +72,10 @@ class MeshStencil final : public Stencil {
 
  private:
   // Overlap of the tool, shrunk by the touch tolerance, with any triangle.
-  bool surface_hit(const Eigen::Vector3d& p) const noexcept;
-  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept;
+  bool surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept;
+  // A point inside the tool, off every surface the tool does not overlap.
+  Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
+  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept;
   // First contact along a -> b: fraction of the move that is free and the
   // contact normal there (C-space, pointing away from the obstacle).
   // `hit` is the triangle met (null for the plane or no contact).
@@ -82,7 +84,9 @@ class MeshStencil final : public Stencil {
 
   TriangleBvh bvh_;
   ToolModel tool_;
-  ToolModel touch_tool_;
+  ToolModel touch_tool_;   // collides(): shrunk by the touch tolerance
+  ToolModel verify_tool_;  // remediation results: shrunk by half of it, a margin against rounding
+  ToolModel start_tool_;   // the start of a search: shrunk by 1e-6 mm
   double plane_z_mm_;
   std::string description_;
   MeshStencilOptions opt_;

@@ -63,6 +63,9 @@ class MachineCore final : public MachineInbox {
   const MachineVec& commanded_v_M() const noexcept { return traj_.sample().v_M; }
   const std::array<double, 3>& backlash_offset_mm() const noexcept { return backlash_.offset_mm(); }
   bool backlash_slewing(int axis) const noexcept { return backlash_.slewing(axis); }
+  // Largest table-to-path distance including backlash take-ups (status
+  // carries the one outside take-ups, where the proxy bound applies).
+  double max_tracking_error_incl_takeup_mm() const noexcept { return max_tracking_error_incl_takeup_mm_; }
   const DriveFeedback& feedback() const noexcept { return fb_; }
   // Period of the running (or last) stream, seconds; 0 before any stream.
   double stream_period_s() const noexcept { return static_cast<double>(validator_.period_ns()) * 1e-9; }
@@ -119,7 +122,10 @@ class MachineCore final : public MachineInbox {
   bool coolant_on_{false};
   double spindle_rpm_{0.0};
   double latency_s_{0.0};
-  double max_tracking_error_mm_{0.0};
+  double max_tracking_error_mm_{0.0};                // outside backlash take-ups
+  double max_tracking_error_incl_takeup_mm_{0.0};     // everywhere
+  static constexpr Nanos kTakeupSettle{5'000'000};
+  MonoTime last_takeup_{INT64_MIN / 2};
   MachinePoint c_at_now_M_{};  // path position computed last cycle for this cycle's time
   bool have_c_at_now_{false};
   std::int64_t next_status_ns_{INT64_MIN};

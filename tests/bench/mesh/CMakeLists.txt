@@ -1,0 +1,5 @@
+# bench_mesh: the analysis step on mesh stencils (10k, 100k, 1M triangles,
+# ball and flat end mill) against a plain FCL distance query, and the load +
+# precomputation time and memory of a 1M-triangle scene. Prints percentiles.
+add_executable(bench_mesh bench_mesh.cpp)
+target_link_libraries(bench_mesh PRIVATE telemill::mesh fcl telemill::options)

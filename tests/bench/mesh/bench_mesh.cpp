@@ -1,0 +1,190 @@
+// Percentile harness (not a test: the machine is shared, so it prints
+// measurements and asserts nothing).
+//
+//   bench_mesh [--quick]
+//
+// For each part (a wavy relief of about 10k, 100k and 1M triangles) and tool
+// (ball and flat end mill, 1.5 mm radius, 30 mm long):
+//   - the analysis step (VirtualToolModel::step: speed-limit, decollide,
+//     speed-limit, with the braking guard) on a haptic trajectory that keeps
+//     pressing into the surface: median, p99 and max per step;
+//   - a plain FCL nearest-distance query (capsule or cylinder against the
+//     same part as BVHModel<OBBRSS>) at the same tool positions;
+//   - the ratio of the two medians.
+// Then the load of the 1M-triangle part from a binary STL through the scene
+// loader (read, weld, validate, build the index): wall time and resident
+// memory.
+#include <fcl/fcl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "telemill/core/analysis.hpp"
+#include "telemill/core/profile.hpp"
+#include "telemill/mesh/scene_file.hpp"
+#include "telemill/mesh/shapes.hpp"
+
+using namespace telemill;
+namespace tmm = telemill::mesh;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double rss_mib(const char* key = "VmRSS:") {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(key, 0) == 0) return std::stod(line.substr(std::strlen(key))) / 1024.0;
+  }
+  return -1.0;
+}
+
+struct Stats {
+  double median_us, p99_us, max_us;
+};
+
+Stats stats(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return {v[v.size() / 2], v[std::min(v.size() - 1, v.size() * 99 / 100)], v.back()};
+}
+
+tmm::TriangleMesh relief(int cells, const Eigen::Vector3d& base) {
+  auto m = tmm::heightfield_solid(-25, 25, -25, 25, cells, cells, 0.0, [](double x, double y) {
+    return 6.0 + 1.5 * std::sin(0.35 * x) * std::cos(0.27 * y) + 0.8 * std::sin(0.9 * x + 0.4 * y);
+  });
+  for (auto& v : m.vertices) v += base;
+  return m;
+}
+
+std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fcl_model(const tmm::TriangleMesh& m) {
+  auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  std::vector<fcl::Vector3d> v(m.vertices.begin(), m.vertices.end());
+  std::vector<fcl::Triangle> t;
+  t.reserve(m.triangles.size());
+  for (const auto& tri : m.triangles) t.emplace_back(tri[0], tri[1], tri[2]);
+  model->beginModel();
+  model->addSubModel(v, t);
+  model->endModel();
+  return model;
+}
+
+void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+  const auto mesh = relief(cells, base);
+  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fmodel;
+  double fcl_build_s = 0.0;
+  if (with_fcl) {
+    const auto t0 = Clock::now();
+    fmodel = fcl_model(mesh);
+    fcl_build_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0}}) {
+    const auto t0 = Clock::now();
+    const auto stencil = std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{mesh}, tool, base.z(), "relief");
+    const double build_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const VirtualToolModel model(prof, stencil, ContactModel::sliding);
+    VirtualTool vt;
+    vt.p_M = MachinePoint(Eigen::Vector3d(base + Eigen::Vector3d(0, 0, 16)));
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Eigen::Vector3d haptic = vt.p_M.v, goal = haptic;
+    std::vector<double> step_us;
+    std::vector<MachinePoint> poses;
+    int contacts = 0;
+    for (int k = 0; k < steps + 200; ++k) {
+      if (k % 60 == 0) goal = base + Eigen::Vector3d(-20 + 40 * u(rng), -20 + 40 * u(rng), 2.0 + 5.0 * u(rng));
+      const Eigen::Vector3d d = goal - haptic;
+      if (d.norm() > 1e-9) haptic += d * (std::min(d.norm(), 0.5) / d.norm());
+      const auto s0 = Clock::now();
+      const Status st = model.step(MachinePoint(haptic), prof.update_period_s(), vt);
+      const double us = std::chrono::duration<double, std::micro>(Clock::now() - s0).count();
+      if (st != Status::ok) {
+        std::printf("  step %d failed: %s\n", k, std::string(to_string(st)).c_str());
+        break;
+      }
+      if (k >= 200) {  // warm-up
+        step_us.push_back(us);
+        poses.push_back(vt.p_M);
+        contacts += vt.has(kCollision);
+      }
+    }
+    const Stats s = stats(step_us);
+    std::printf("%9zu triangles  %-4s  analysis step: median %8.1f us  p99 %8.1f us  max %8.1f us  (%d steps, %d in "
+                "contact; stencil build %.2f s)\n",
+                mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", s.median_us, s.p99_us, s.max_us,
+                static_cast<int>(step_us.size()), contacts, build_s);
+    if (with_fcl) {
+      std::shared_ptr<fcl::CollisionGeometryd> shape;
+      double lift = 0.0;
+      if (tool.kind == ToolKind::ball) {
+        shape = std::make_shared<fcl::Capsuled>(tool.radius_mm, tool.length_mm - tool.radius_mm);
+        lift = tool.radius_mm + 0.5 * (tool.length_mm - tool.radius_mm);
+      } else {
+        shape = std::make_shared<fcl::Cylinderd>(tool.radius_mm, tool.length_mm);
+        lift = 0.5 * tool.length_mm;
+      }
+      fcl::CollisionObjectd part(fmodel);
+      std::vector<double> fcl_us;
+      const std::size_t n = std::min<std::size_t>(poses.size(), 1000);
+      for (std::size_t i = 0; i < n; ++i) {
+        fcl::Transform3d tf = fcl::Transform3d::Identity();
+        // Lifted 0.05 mm: a penetrating or touching pose returns -1 at once.
+        tf.translation() = poses[i].v + Eigen::Vector3d(0, 0, lift + 0.05);
+        fcl::CollisionObjectd t(shape, tf);
+        fcl::DistanceRequestd req(true);
+        req.gjk_solver_type = fcl::GST_INDEP;
+        fcl::DistanceResultd res;
+        const auto s0 = Clock::now();
+        fcl::distance(&t, &part, req, res);
+        fcl_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
+      }
+      const Stats f = stats(fcl_us);
+      std::printf("%9s            %-4s  FCL distance:  median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu queries; "
+                  "FCL build %.2f s)  ratio step/FCL (medians) %.3f\n",
+                  "", tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us, n, fcl_build_s,
+                  s.median_us / f.median_us);
+    }
+  }
+}
+
+void load_time(const MachineProfile& prof, int cells) {
+  const auto dir = std::filesystem::temp_directory_path() / ("telemill-bench-mesh-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "relief.stl";
+  {
+    const auto m = relief(cells, Eigen::Vector3d::Zero());
+    tmm::write_binary_stl(m, file);
+  }
+  const double rss0 = rss_mib();
+  const auto t0 = Clock::now();
+  const auto scene = tmm::load_mesh_scene(file, prof);
+  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double rss1 = rss_mib();
+  std::printf("load + precompute of %zu triangles (binary STL %.0f MiB: read, weld, validate, place, index): %.2f s; "
+              "RSS %.0f MiB -> %.0f MiB (peak %.0f MiB); index %.0f MiB\n",
+              scene.stencil->bvh().triangles().size(), static_cast<double>(std::filesystem::file_size(file)) / 1048576.0, secs, rss0, rss1,
+              rss_mib("VmHWM:"), static_cast<double>(scene.stencil->bvh().memory_bytes()) / 1048576.0);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  std::printf("bench_mesh: profile %s (%.0f Hz, %.0f mm/s), relief 50 x 50 mm\n", prof.name.c_str(),
+              prof.update_rate_hz, prof.max_speed_mm_s().x());
+  load_time(prof, 500);
+  const int steps = quick ? 500 : 3000;
+  for (int cells : {50, 158, 500}) run_part(cells, prof, steps, true);
+  return 0;
+}

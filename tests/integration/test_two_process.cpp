@@ -1,0 +1,88 @@
+// Both halves as separate processes, real DDS between them, over the
+// impaired link: the matrix of the open-loop claim and the fault tests.
+// Each run is the demo launcher; each test its own DDS domain.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "demo_runner.hpp"
+#include "proxy_bound.hpp"
+
+namespace telemill::testing {
+namespace {
+
+constexpr const char* kDuration = "20s";
+
+std::string explain(const DemoRun& r) {
+  return "exit " + std::to_string(r.exit_code) + "\nsummary: " + r.summary.dump(2) + "\nlauncher output:\n" +
+         tail_of(r.out_dir.string() + ".stdout") + "\nmachine log:\n" + tail_of(r.out_dir / "machine_site.log") +
+         "\nstation log:\n" + tail_of(r.out_dir / "operator_station.log");
+}
+
+
+void expect_clean(const DemoRun& r) {
+  ASSERT_FALSE(r.summary.is_discarded() || r.summary.is_null()) << explain(r);
+  const auto& s = r.summary;
+  EXPECT_EQ(r.exit_code, 0) << explain(r);
+  EXPECT_GT(s["link"]["setpoints_sent"].get<std::uint64_t>(), 300u) << explain(r);
+  EXPECT_EQ(s["link"]["setpoints_lost"].get<std::uint64_t>(), 0u) << explain(r);
+  EXPECT_EQ(s["link"]["setpoints_executed"], s["link"]["setpoints_sent"]) << explain(r);
+  EXPECT_EQ(s["machine"]["steps_lost"].get<std::uint64_t>(), 0u) << explain(r);
+  EXPECT_GT(s["machine"]["steps_commanded"].get<std::uint64_t>(), 1000u) << "the machine hardly moved";
+  EXPECT_EQ(s["machine"]["stencil_violations"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(s["machine"]["envelope_violations"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(s["machine"]["limit_violations"].get<std::uint64_t>(), 0u);
+  EXPECT_LE(s["machine"]["tracking_error_mm"]["max"].get<double>(), proxy_bound_mm("sherline-2001")) << explain(r);
+}
+
+const DemoRun& baseline() {
+  static const DemoRun r = run_demo("baseline", {"--duration", kDuration, "--delay", "0", "--domain",
+                                                 std::to_string(fresh_domain(0))});
+  return r;
+}
+
+// The operator feels the virtual tool, not the link: the force statistics at
+// any delay match those at zero delay.
+void expect_same_feel(const DemoRun& r) {
+  const auto& b = baseline().summary;
+  const auto& s = r.summary;
+  const double fmax0 = b["force"]["max_n"].get<double>();
+  const double fmax = s["force"]["max_n"].get<double>();
+  EXPECT_NEAR(fmax, fmax0, 0.1 * fmax0 + 0.2) << "max force differs from the zero-delay run";
+  EXPECT_NEAR(s["force"]["saturated_fraction"].get<double>(), b["force"]["saturated_fraction"].get<double>(), 0.02);
+}
+
+struct Case {
+  const char* name;
+  std::vector<std::string> args;
+};
+
+class LinkMatrix : public ::testing::TestWithParam<Case> {};
+
+TEST_P(LinkMatrix, MachineFollowsExactlyAndTheFeelIsUnchanged) {
+  const Case& c = GetParam();
+  std::vector<std::string> args = {"--duration", kDuration, "--domain",
+                                   std::to_string(fresh_domain(static_cast<int>(std::hash<std::string>{}(c.name) % 97)))};
+  args.insert(args.end(), c.args.begin(), c.args.end());
+  const DemoRun r = run_demo(c.name, args);
+  expect_clean(r);
+  expect_same_feel(r);
+}
+
+TEST(LinkMatrixBaseline, ZeroDelayIsClean) { expect_clean(baseline()); }
+
+INSTANTIATE_TEST_SUITE_P(
+    Links, LinkMatrix,
+    ::testing::Values(
+        Case{"delay_100ms_jitter_50ms", {"--delay", "100ms", "--jitter", "50ms", "--jitter-dist", "uniform"}},
+        Case{"delay_1s_jitter_500ms", {"--delay", "1s", "--jitter", "500ms", "--jitter-dist", "uniform",
+                                       "--playout-latency", "1500ms"}},
+        Case{"loss_5pct_bursts_of_5", {"--delay", "100ms", "--loss", "5%", "--burst", "5"}},
+        // Mean about 800 ms; single packets held up to 3 s while the rest pass.
+        Case{"analog1_like", {"--delay", "700ms", "--jitter", "100ms", "--jitter-dist", "pareto", "--jitter-order",
+                              "free", "--jitter-max", "2300ms", "--loss", "1%"}}),
+    [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });
+
+}  // namespace
+}  // namespace telemill::testing

@@ -1,0 +1,64 @@
+// The cycle queries of the mesh stencil, and the analysis step on it, do
+// not allocate: global operator new is replaced here and counted.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "telemill/core/analysis.hpp"
+#include "telemill/core/profile.hpp"
+#include "telemill/mesh/mesh_stencil.hpp"
+#include "test_parts.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace telemill;
+namespace tmm = telemill::mesh;
+
+TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+  auto part = tmm::testing::v_corner();
+  for (auto& b : part.bodies) {
+    for (auto& v : b.vertices) v += base;
+  }
+  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
+                               ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
+    const auto s = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), "v corner");
+    const VirtualToolModel model(prof, s, ContactModel::sliding);
+    VirtualTool vt;
+    vt.p_M = MachinePoint(Eigen::Vector3d(base + Eigen::Vector3d(0, 0, 14)));
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    int contacts = 0;
+    const long before = g_allocations.load();
+    for (int k = 0; k < 600; ++k) {
+      const MachinePoint target(Eigen::Vector3d(base + Eigen::Vector3d(6 * u(rng), 6 * u(rng), 2 + 3 * u(rng))));
+      ASSERT_EQ(model.step(target, prof.update_period_s(), vt), Status::ok);
+      contacts += vt.has(kCollision);
+      MachinePoint out;
+      (void)s->nearest_free(vt.p_M, target, out);
+      (void)s->collides(target);
+      (void)s->sweep_collides(vt.p_M, target);
+      (void)s->clearance_mm(target, 5.0);
+    }
+    EXPECT_EQ(g_allocations.load() - before, 0);
+    EXPECT_GT(contacts, 50);
+  }
+}
