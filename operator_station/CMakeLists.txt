@@ -35,9 +35,10 @@ add_library(telemill::plot ALIAS telemill_plot)
 target_include_directories(telemill_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/include)
 target_link_libraries(telemill_plot PRIVATE telemill::options nlohmann_json::nlohmann_json)
 
-add_executable(operator_station apps/operator_station_main.cpp)
+# The executable is the only part of the station that sees DDS.
+add_executable(operator_station apps/operator_station_main.cpp apps/station_edge.cpp)
 target_include_directories(operator_station PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps)
-target_link_libraries(operator_station PRIVATE telemill_station_setup telemill::plot telemill::options
+target_link_libraries(operator_station PRIVATE telemill_station_setup telemill::plot telemill::link telemill::options
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(telemill-plot apps/telemill_plot_main.cpp)

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "process.hpp"
+#include "telemill/core/clock.hpp"
 #include "summary.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/operator_station/tasks.hpp"

@@ -89,7 +89,7 @@ Summary merge(const SummaryInputs& in) {
   // How long after the kill the other side said so (same host, same clock).
   if (in.kill_mono_s > 0) {
     const json& other = in.fault == "machine" ? st : ma;
-    const double lost_at = num(other, "link.first_lost_mono_s");
+    const double lost_at = num(other, in.fault == "machine" ? "dds.first_lost_mono_s" : "link.first_lost_mono_s");
     s["link"][in.fault == "machine" ? "station_detect_s" : "machine_detect_s"] =
         lost_at > 0 ? lost_at - in.kill_mono_s : -1.0;
   }

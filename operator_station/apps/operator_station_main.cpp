@@ -1,15 +1,22 @@
 // operator_station: runs the operator station with a chosen device backend
-// and scripted task against the in-process loopback mill (or, later, the
-// link), records the run and draws its pictures.
+// and scripted task, against the in-process loopback mill or, with
+// --link dds, a machine site over DDS; records the run and draws its pictures.
 
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "run_setup.hpp"
+#include "station_edge.hpp"
+#include "telemill/link/impairment.hpp"
+#include "telemill/link/parse.hpp"
+#include "telemill/link/station_link.hpp"
 #include "telemill/plot/figures.hpp"
 
 int main(int argc, char** argv) {
@@ -21,6 +28,13 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   bool plot = false;
   bool no_rt = false;
+  std::string link_kind = "loopback";
+  int domain = 0;
+  std::string transport = "udp";
+  std::string impair;
+  std::string qos_file;
+  std::string expect_delay = "0";
+  bool status_line_on = false;
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -44,16 +58,98 @@ int main(int argc, char** argv) {
   cli.add_option("--machine-id", spec.machine_id, "machine id in setpoints")->capture_default_str();
   cli.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
   cli.add_flag("--no-rt", no_rt, "do not ask for SCHED_FIFO / mlockall");
+  cli.add_option("--link", link_kind, "loopback: the in-process stand-in mill; dds: a machine site over DDS")
+      ->check(CLI::IsMember({"loopback", "dds"}))
+      ->capture_default_str();
+  cli.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  cli.add_option("--transport", transport, "DDS transport: udp or shm")->capture_default_str();
+  cli.add_option("--impair", impair, "link impairment of what this side receives, e.g. delay=250ms,loss=1%");
+  cli.add_option("--qos", qos_file, "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
+  cli.add_option("--expect-delay", expect_delay, "one-way link delay to allow for when waiting for the machine")
+      ->capture_default_str();
+  cli.add_flag("--anchor-on-status", spec.anchor_on_first_status,
+               "hold until the machine reports and start the virtual tool there (a restarted station)");
+  cli.add_flag("--status-line", status_line_on, "print one live status line while running");
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
 
   spdlog::set_level(spdlog::level::from_str(log_level));
   std::unique_ptr<StationRun> run;
+  WatchedStationInbox watched;
+  std::unique_ptr<link::StationLink> dds;
+  std::chrono::nanoseconds delay{0};
   try {
     spec.contact = contact_model_from_string(contact);
     if (plot && spec.record_dir.empty()) throw ConfigError("--plot: needs --record DIR");
+    delay = link::parse_duration(expect_delay, "--expect-delay");
+    if (link_kind == "dds") {
+      link::LinkOptions lo;
+      lo.domain_id = domain;
+      lo.machine_id = spec.machine_id;
+      lo.qos_file = qos_file;
+      lo.transport = link::parse_transport(transport);
+      lo.impairment = link::parse_impairment_spec(impair);
+      lo.impairment_layer = true;
+      dds = std::make_unique<link::StationLink>(lo, watched);
+      spec.external_setpoints = dds.get();
+      spec.external_commands = dds.get();
+      spdlog::info("link: DDS domain {}, machine id {}, {}, impairment: {}", domain, spec.machine_id, transport,
+                   link::describe(lo.impairment));
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("operator_station: {}", e.what());
+    return 2;
+  }
+  if (dds) {
+    // The run proper is built after the handshake below, so that the
+    // operator's clock starts with the loops; a probe run checks the
+    // configuration first and gives the point the machine is homed at.
+    MachinePoint start_M;
+    try {
+      RunSpec probe = spec;
+      probe.external_setpoints = nullptr;
+      probe.external_commands = nullptr;
+      probe.record_dir.clear();
+      start_M = make_run(probe)->task.start_M;
+    } catch (const std::exception& e) {
+      spdlog::error("operator_station: {}", e.what());
+      return 2;
+    }
+    // Discovery and a command round trip cross the (slow) link before the
+    // task starts; the machine must be homed where the virtual tool starts.
+    const auto wait = std::chrono::seconds(20) + 4 * delay;
+    if (!dds->wait_for_peer(wait)) {
+      spdlog::error("operator_station: no machine site {} answered on DDS domain {} within {} s", spec.machine_id,
+                    domain, std::chrono::duration<double>(wait).count());
+      return 3;
+    }
+    if (!spec.anchor_on_first_status) {
+      Command c;
+      c.machine_id = spec.machine_id;
+      c.command_id = 1;
+      c.type = CommandType::enable;
+      dds->send_command(c);
+      c.command_id = 2;
+      c.type = CommandType::home;
+      c.p_M = start_M;
+      dds->send_command(c);
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10) + 4 * delay;
+      while (watched.acks() < 2 && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      if (watched.acks_accepted() < 2) {
+        spdlog::error("operator_station: the machine site did not accept enable and home ({} of 2 acks, {} accepted); "
+                      "its state is {}",
+                      watched.acks(), watched.acks_accepted(), to_string(watched.machine_state()));
+        return 3;
+      }
+      spdlog::info("machine enabled and homed at ({:.3f}, {:.3f}, {:.3f}) mm", c.p_M.x(), c.p_M.y(), c.p_M.z());
+    }
+  }
+  try {
     run = make_run(spec);
+    watched.attach(&run->app->inbox());
   } catch (const std::exception& e) {
     spdlog::error("operator_station: {}", e.what());
     return 2;
@@ -65,24 +161,67 @@ int main(int argc, char** argv) {
   spdlog::info("{} | machine {} | task {} on scene {} ({}) | {} s {}", run->app->device().describe(),
                run->machine.name, run->task.name, run->scene.name, to_string(spec.contact), run->duration_s,
                spec.lockstep ? "lock-step" : "real time");
+  std::atomic<bool> running{true};
+  std::thread status_printer;
+  if (status_line_on && !spec.lockstep) {
+    status_printer = std::thread([&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      while (running.load()) {
+        const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const bool alive = dds ? watched.peer_alive() && run->app->link_alive() : true;
+        std::fprintf(stdout, "\r%s", status_line(el, run->duration_s, watched, run->app->tool_snapshot().flags, alive).c_str());
+        std::fflush(stdout);
+        std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      }
+      std::fprintf(stdout, "\n");
+    });
+  }
   try {
     run->run();
   } catch (const std::exception& e) {
+    running.store(false);
+    if (status_printer.joinable()) status_printer.join();
     spdlog::error("operator_station: {}", e.what());
     return 2;
   }
+  if (dds) {
+    // Stay on the link (heartbeat alive) until the machine has played out
+    // what is still in flight, so it ends the stream by running dry, not by
+    // declaring this station lost.
+    const std::uint64_t sent = run->app->analysis_loop().stats().setpoints_sent;
+    const auto until = std::chrono::steady_clock::now() + 2 * delay + std::chrono::seconds(8);
+    while (watched.executed() < sent && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  running.store(false);
+  if (status_printer.joinable()) status_printer.join();
   nlohmann::json extra;
   extra["task"] = run->task.name;
   extra["scene"] = run->scene.name;
   extra["seed"] = spec.seed;
   extra["duration_s"] = run->duration_s;
-  extra["loopback"] = {{"setpoints", run->mill->received()}, {"speed_violations", run->mill->speed_violations()}};
+  if (run->mill && !dds) {
+    extra["loopback"] = {{"setpoints", run->mill->received()}, {"speed_violations", run->mill->speed_violations()}};
+  }
+  if (dds) {
+    const link::LinkStats ls = dds->stats();
+    extra["dds"] = {{"setpoints_sent", ls.setpoints_sent},
+                    {"setpoints_dropped_local", ls.setpoints_dropped_local},
+                    {"commands_sent", ls.commands_sent},
+                    {"commands_unmatched", ls.commands_unmatched},
+                    {"status_received", ls.status_received},
+                    {"acks_received", ls.acks_received},
+                    {"peer_lost", ls.peer_lost},
+                    {"first_lost_mono_s", watched.first_lost_mono_s()},
+                    {"machine_state_last_seen", std::string(to_string(watched.machine_state()))}};
+  }
   const std::string summary = run->app->summary_json(extra.dump());
   if (!summary_file.empty()) {
     std::ofstream(summary_file) << summary << "\n";
   }
   if (run->app->recorder() != nullptr) run->app->recorder()->write_text("summary.json", summary + "\n");
-  std::cout << summary << std::endl;
+  if (summary_file.empty()) std::cout << summary << std::endl;
   spdlog::info("final: {}", run->app->display_line());
   if (plot) {
     try {

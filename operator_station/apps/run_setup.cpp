@@ -30,6 +30,7 @@ std::unique_ptr<StationRun> make_run(const RunSpec& spec, SetpointSink* observer
   cfg.machine_id = spec.machine_id;
   cfg.record_dir = spec.record_dir;
   cfg.realtime_priority = spec.realtime_priority;
+  cfg.anchor_on_first_status = spec.anchor_on_first_status;
   cfg.validate();  // before the task uses the scale
 
   run->task = make_task(spec.task, run->scene, run->machine, cfg.effective_scale(), spec.seed);

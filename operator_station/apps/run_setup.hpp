@@ -51,6 +51,9 @@ struct RunSpec {
   // The link (DDS, or an in-process simulated link): when set, setpoints and
   // machine commands go there instead of the loopback mill, and the loopback
   // neither reports status nor is attached to the inbox.
+  // Hold the virtual tool until the machine reports, then start there (a
+  // station restarted while the machine kept its position).
+  bool anchor_on_first_status{false};
   SetpointSink* external_setpoints{nullptr};
   CommandSink* external_commands{nullptr};
 };

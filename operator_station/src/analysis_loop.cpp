@@ -121,11 +121,18 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
       sequence_ = 0;
       ++stats_.reanchors;
       waiting_for_status_ = false;
+      open_stream_ = true;
     } else {
       vt_.step_M = MachineVec{};
       vt_.flags = kHeld;
       send = false;
     }
+  } else if (open_stream_) {
+    // A stream opens with the point the machine is at (it refuses a first
+    // setpoint anywhere else): one period at rest, then the tool moves.
+    vt_.step_M = MachineVec{};
+    vt_.flags = 0;
+    open_stream_ = false;
   } else if (!g.valid) {
     // Device fault: bring the tool to rest within the machine's limits.
     step_st = model_.step(vt_.p_M, setup_.period_s, vt_);

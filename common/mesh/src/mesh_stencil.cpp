@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#ifdef TELEMILL_MESH_DEBUG
-#include <cstdio>
-#endif
 
 namespace telemill::mesh {
 namespace {
@@ -388,9 +385,6 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
     const Triangle* owner = nullptr;
     const double lam = first_contact(x, goal, n, owner);
-#ifdef TELEMILL_MESH_DEBUG
-    std::fprintf(stderr, "it %d x %.17g %.17g %.17g goal %.17g %.17g %.17g lam %.17g n %g %g %g owner %p\n", it, x.x(), x.y(), x.z(), goal.x(), goal.y(), goal.z(), lam, n.x(), n.y(), n.z(), static_cast<const void*>(owner));
-#endif
     const bool reached = lam >= 1.0;
     x = reached ? goal : Eigen::Vector3d(x + lam * (goal - x));
     if (nw < static_cast<int>(waypoints.size())) waypoints[static_cast<std::size_t>(nw++)] = x;

@@ -94,6 +94,7 @@ class AnalysisLoop {
   bool clutch_{false};
   std::uint32_t anchored_epoch_{0};
   bool waiting_for_status_{false};   // re-anchor pending
+  bool open_stream_{true};  // the next setpoint opens a session: send the rest point first
   std::int64_t reanchor_after_ns_{0};
   std::uint64_t seen_regains_{0};
   std::uint64_t session_{1};
