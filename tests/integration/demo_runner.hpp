@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -42,7 +43,10 @@ inline DemoRun run_demo(const std::string& name, const std::vector<std::string>&
 
 inline std::string tail_of(const std::filesystem::path& p, std::size_t n = 4000) {
   std::ifstream in(p);
-  std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in) return "(no " + p.string() + ")";
+  std::ostringstream os;
+  os << in.rdbuf();
+  const std::string s = os.str();
   return s.size() > n ? s.substr(s.size() - n) : s;
 }
 

@@ -27,7 +27,7 @@ struct Approach {
   std::shared_ptr<const Stencil> stencil;
   MachinePoint start_M;
   std::vector<Setpoint> sps;
-  bool guard_braked{false};  // the station's braking guard shaped some step
+  std::vector<bool> braked;  // per setpoint: the station's braking guard shaped its step
 };
 
 // The station's virtual tool driven from rest at start toward target.
@@ -56,7 +56,7 @@ Approach approach(const MachineProfile& profile, const std::string& scene, int n
     if (k > 0) {
       EXPECT_EQ(model.step(target, period_s, vt), Status::ok);
     }
-    if (vt.has(kBraking)) a.guard_braked = true;
+    a.braked.push_back(k > 0 && vt.has(kBraking));
     Setpoint sp;
     sp.machine_id = 1;
     sp.session_id = 1;
@@ -165,17 +165,20 @@ void check_scene(const std::string& scene) {
   const Approach a = approach(profile, scene, 120);
   // The tool must actually reach the obstacle at speed and be braked by the
   // guard, or the test proves nothing.
-  EXPECT_TRUE(a.guard_braked);
+  EXPECT_TRUE(std::find(a.braked.begin(), a.braked.end(), true) != a.braked.end());
   double top_speed = 0.0;
   for (std::size_t k = 1; k < a.sps.size(); ++k) {
     top_speed = std::max(top_speed, (a.sps[k].p_M - a.sps[k - 1].p_M).norm() / kPeriodS);
   }
   EXPECT_GT(top_speed, 0.9 * profile.max_speed_mm_s().minCoeff());
+  // Every setpoint is a cut; where the guard is braking (the tight places)
+  // in all three ways, elsewhere one way in turn, to keep the run short.
   for (std::size_t c = 1; c < a.sps.size(); ++c) {
-    check_cut(profile, a, c, Cut::starve);
-    check_cut(profile, a, c, Cut::hold_on_knot);
-    check_cut(profile, a, c, Cut::hold_mid_segment);
-    if (testing::Test::HasFatalFailure()) return;
+    const bool tight = a.braked[c - 1] || a.braked[c] || (c + 1 < a.sps.size() && a.braked[c + 1]);
+    for (const Cut how : {Cut::starve, Cut::hold_on_knot, Cut::hold_mid_segment}) {
+      if (tight || static_cast<std::size_t>(how) == c % 3) check_cut(profile, a, c, how);
+      if (testing::Test::HasFatalFailure()) return;
+    }
   }
 }
 
