@@ -4,6 +4,7 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -65,6 +66,13 @@ telemill::MachineProfile load_profile(const std::string& arg) {
   const std::filesystem::path p(arg);
   if (p.extension() == ".toml" || std::filesystem::exists(p)) return telemill::load_machine_profile(p);
   return telemill::machine_profile_by_name(arg);
+}
+
+// Page faults stall a real-time loop for milliseconds: lock the memory in.
+void lock_memory() {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    spdlog::warn("memory not locked ({}); page faults may delay the servo loop", std::strerror(errno));
+  }
 }
 
 void try_realtime(std::thread& t) {
@@ -226,6 +234,7 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     std::atomic<bool> servo_stop{false};
+    lock_memory();
     std::thread servo([&] { app.run_until(servo_stop); });
     try_realtime(servo);
 

@@ -253,10 +253,11 @@ int main(int argc, char** argv) {
     telemill::demo::SummaryInputs in;
     in.delay = delay;
     in.duration = duration;
-    in.station_file = station_summary;
+    // A killed process writes no summary: the one that ran last reports.
+    in.station_file = station2 ? out / "station_summary_restarted.json" : station_summary;
     in.machine_file = machine2 ? out / "machine_summary_restarted.json" : machine_summary;
     in.first_machine_file = machine_summary;
-    in.station_exit = station->exit_code().value_or(255);
+    in.station_exit = (station2 ? *station2 : *station).exit_code().value_or(255);
     in.machine_exit = current_machine.exit_code().value_or(255);
     in.fault = fault ? fault->who : std::string();
     in.restarted = fault && fault->restart_after.has_value();

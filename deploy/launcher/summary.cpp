@@ -105,7 +105,11 @@ Summary merge(const SummaryInputs& in) {
                   {"holds", u64(ma, "counters.holds")},
                   {"state", at(ma, "state", "unknown")},
                   {"reason", at(ma, "reason", "")},
-                  {"playout_latency_ms", 1e3 * num(ma, "playout_latency_s")}};
+                  {"playout_latency_ms", 1e3 * num(ma, "playout_latency_s")},
+                  {"tracking_error_incl_takeup_mm", num(ma, "max_tracking_error_incl_takeup_mm")},
+                  {"servo", {{"cycles", u64(ma, "loop.cycles")},
+                             {"overruns", u64(ma, "loop.overruns")},
+                             {"max_late_us", num(ma, "loop.max_late_us")}}}};
   if (!in.first_machine_file.empty() && in.first_machine_file != in.machine_file &&
       std::filesystem::exists(in.first_machine_file)) {
     s["machine"]["first_incarnation"] = load(in.first_machine_file, "the first machine site");

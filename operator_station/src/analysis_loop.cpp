@@ -104,7 +104,12 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
     vt_.flags = kHeld;
     send = false;
   } else if (waiting_for_status_) {
-    if (last_status_.count > 0 && last_status_.rx_ns >= reanchor_after_ns_) {
+    // Only a machine that knows where it is can be anchored to: a restarted,
+    // un-homed machine (DISABLED, NEEDS_HOME) or a faulted one reports a
+    // position that means nothing, so the tool stays held until it is homed.
+    const auto ms = static_cast<MachineState>(last_status_.state);
+    const bool homed = ms == MachineState::ready || ms == MachineState::running || ms == MachineState::hold;
+    if (last_status_.count > 0 && last_status_.rx_ns >= reanchor_after_ns_ && homed) {
       // Re-anchor to where the machine says it is; the grip maps onto that
       // point, so neither the tool nor the force jumps. A new stream starts.
       vt_.p_M = MachinePoint(vec(last_status_.motor_M));

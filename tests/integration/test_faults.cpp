@@ -29,12 +29,13 @@ TEST(Faults, MachineSiteKilledMidMoveIsDetectedAndComesBackNeedingHome) {
   // The station saw the machine go (and froze the virtual tool).
   EXPECT_GE(s["link"]["lost_events_at_station"].get<std::uint64_t>(), 1u) << explain(r);
   EXPECT_LE(s["link"]["station_detect_s"].get<double>(), 1.5) << "loss detected too late: " << explain(r);
-  // The restarted machine knows it does not know where it is: it must be
-  // homed again, and it has not moved a step on the old stream.
-  EXPECT_EQ(s["machine"]["state"].get<std::string>(), "NEEDS_HOME") << explain(r);
+  // The restarted machine knows it does not know where it is: it comes up
+  // with its drives off and must be enabled and homed again; the station
+  // does not anchor to an un-homed machine, so not one step is taken.
+  const std::string state = s["machine"]["state"].get<std::string>();
+  EXPECT_TRUE(state == "DISABLED" || state == "NEEDS_HOME") << explain(r);
   EXPECT_EQ(s["link"]["setpoints_executed"].get<std::uint64_t>(), 0u) << explain(r);
   EXPECT_EQ(s["machine"]["steps_commanded"].get<std::uint64_t>(), 0u) << explain(r);
-  EXPECT_GT(rejected(s["machine"], "state does not accept motion"), 0u) << explain(r);
   EXPECT_EQ(s["exit"]["operator_station"].get<int>(), 0) << explain(r);
 }
 
@@ -44,6 +45,7 @@ TEST(Faults, OperatorStationKilledMidMoveHoldsTheMachineAndResumesWithoutAJump) 
   ASSERT_TRUE(r.summary.is_object()) << explain(r);
   const auto& m = r.summary["machine"];
   EXPECT_GE(r.summary["link"]["lost_events_at_machine"].get<std::uint64_t>(), 1u) << explain(r);
+  EXPECT_LE(r.summary["link"]["machine_detect_s"].get<double>(), 1.5) << "loss detected too late: " << explain(r);
   EXPECT_GE(m["holds"].get<std::uint64_t>(), 1u) << explain(r);
   EXPECT_EQ(rejected(m, "stream does not start at the machine position"), 0u) << explain(r);
   EXPECT_EQ(m["steps_lost"].get<std::uint64_t>(), 0u) << explain(r);
