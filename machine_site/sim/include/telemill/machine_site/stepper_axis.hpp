@@ -7,7 +7,7 @@
 // path crosses the midpoint between two counts (so the count is the path
 // rounded to a step), and the field advances one microstep per pulse. If no
 // new target comes when the period ends (a late servo cycle), it keeps its
-// rate for up to 20 ms, then stops.
+// rate for up to 250 ms, then stops.
 //
 // Motor: the torque on the rotor is T_pk(w) sin(e) with e the electrical
 // angle by which the field leads the rotor; the torque-angle curve repeats
@@ -91,7 +91,10 @@ class StepperAxisSim {
   double field_rate_sched_{0.0};
   // How long the generator keeps its rate after a period ends without a new
   // target (a late servo cycle); then it stops.
-  static constexpr double kCoastS = 0.02;
+  // A hardware pulse generator keeps its last rate until the next update comes;
+  // so does this one, for up to 250 ms (longer than the worst servo stall seen
+  // on the shared build host, 101 ms), then it stops as a watchdog would.
+  static constexpr double kCoastS = 0.25;
   double sched_t0_s_{0.0};
   double sched_t1_s_{0.0};
   double field_rate_{0.0};  // microsteps per second
