@@ -173,7 +173,7 @@ TEST(StepperSim, BacklashDelaysTheTableOnReversal) {
 
 TEST(StepperSim, LateUpdateCoastsThenStops) {
   // Servo updates stop arriving mid-move: the generator keeps its rate for
-  // 20 ms (no dead stop and burst), then stops.
+  // kCoastS (no dead stop and burst), then stops.
   const StepperAxisParams p = drive_for(sherline()).axis[0];
   StepperAxisSim ax(p);
   ax.set_powered(true);
@@ -185,8 +185,9 @@ TEST(StepperSim, LateUpdateCoastsThenStops) {
     t += 1e-3;
   }
   const double at_last = ax.motor_mm();
-  for (int j = 0; j < 5000; ++j) ax.advance(t + (j + 1) * 2e-5, 2e-5);  // 100 ms without updates
-  EXPECT_NEAR(ax.motor_mm() - at_last, 0.5 * 0.02, 2.0 / 630.0);
+  const int idle = static_cast<int>((StepperAxisSim::kCoastS + 0.1) / 2e-5);  // updates stop for longer than the coast
+  for (int j = 0; j < idle; ++j) ax.advance(t + (j + 1) * 2e-5, 2e-5);
+  EXPECT_NEAR(ax.motor_mm() - at_last, 0.5 * StepperAxisSim::kCoastS, 2.0 / 630.0);
   EXPECT_EQ(ax.steps_lost(), 0u);
 }
 

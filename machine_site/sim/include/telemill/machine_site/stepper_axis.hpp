@@ -40,6 +40,13 @@ double following_error_steps(const StepperAxisParams& p, double a_max_mm_s2, dou
 
 class StepperAxisSim {
  public:
+  // How long the generator keeps its rate after a period ends without a new
+  // target (a late servo cycle). A hardware pulse generator keeps its last
+  // rate until the next update comes; so does this one, for up to 250 ms
+  // (longer than the worst servo stall seen on the shared build host,
+  // 101 ms), then it stops as a watchdog would.
+  static constexpr double kCoastS = 0.25;
+
   explicit StepperAxisSim(const StepperAxisParams& p);
 
   // Zeroing at a reference: the motor is now at motor_mm (machine space);
@@ -89,12 +96,6 @@ class StepperAxisSim {
   double sched_s0_{0.0};  // commanded path, microsteps, at sched_t0
   double sched_s1_{0.0};  // and at sched_t1
   double field_rate_sched_{0.0};
-  // How long the generator keeps its rate after a period ends without a new
-  // target (a late servo cycle); then it stops.
-  // A hardware pulse generator keeps its last rate until the next update comes;
-  // so does this one, for up to 250 ms (longer than the worst servo stall seen
-  // on the shared build host, 101 ms), then it stops as a watchdog would.
-  static constexpr double kCoastS = 0.25;
   double sched_t0_s_{0.0};
   double sched_t1_s_{0.0};
   double field_rate_{0.0};  // microsteps per second
