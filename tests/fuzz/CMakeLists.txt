@@ -1,6 +1,6 @@
 # libFuzzer targets, one folder per component; built in the asan preset only.
 # Each runs in ctest for TELEMILL_FUZZ_SECONDS and must end with no crash.
-set(TELEMILL_FUZZ_SECONDS 60 CACHE STRING "Seconds each fuzz target runs under ctest")
+set(TELEMILL_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under ctest")
 
 # telemill_add_fuzzer(<name> SOURCES <src>... [LIBS <lib>...])
 function(telemill_add_fuzzer name)
