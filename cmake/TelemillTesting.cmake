@@ -13,8 +13,11 @@ function(telemill_add_gtest name)
   if(T_SERIAL)
     set(serial TRUE)
   endif()
-  # Escape the label list: PROPERTIES is itself a flat key/value list.
-  string(REPLACE ";" "\\;" labels "${T_LABELS}")
+  # PROPERTIES is itself a flat key/value list that gtest_discover_tests
+  # re-splits, so a list of labels cannot pass through it: join them into one
+  # label ("mesh_slow"). ctest -L/-LE take regular expressions, so -L mesh and
+  # -LE slow both still match it.
+  list(JOIN T_LABELS "_" labels)
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${labels}" TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
