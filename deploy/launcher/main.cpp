@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_option("--profile", o.profile, "machine profile: sherline-2001, hobby-router")->capture_default_str();
   cli.add_option("--device", o.device, "haptic device profile")->capture_default_str();
-  cli.add_option("--scene", o.scene, "scene name (plane, bump-ball, bump-flat, thin-wall) or scene/STL file");
+  cli.add_option("--scene", o.scene, "analytic scene: plane, bump-ball, bump-flat, thin-wall (default: the task's own)");
   cli.add_option("--contact", o.contact, "contact model: sliding or sticking")->capture_default_str();
   cli.add_option("--summary", o.summary, "write the summary as JSON to FILE");
   cli.add_option("--out", o.out, "directory for logs, the recording and pictures")->capture_default_str();
@@ -262,6 +262,16 @@ int main(int argc, char** argv) {
     in.fault = fault ? fault->who : std::string();
     in.restarted = fault && fault->restart_after.has_value();
     in.kill_mono_s = kill_mono_s;
+    if (!fs::exists(in.station_file)) {
+      // The station refused to start (bad option, no machine site): say why.
+      std::ifstream log(out / "operator_station.log");
+      std::string line, last;
+      while (std::getline(log, line)) {
+        if (line.find("[error]") != std::string::npos) last = line;
+      }
+      throw std::runtime_error("the operator station did not run" + (last.empty() ? std::string(".") : ": " + last) +
+                               " (log: " + (out / "operator_station.log").string() + ")");
+    }
     const telemill::demo::Summary s = telemill::demo::merge(in);
     std::cout << "\n" << s.human << std::flush;
     if (!o.summary.empty()) {

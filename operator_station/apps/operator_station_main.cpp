@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   std::string qos_file;
   std::string expect_delay = "0";
   bool status_line_on = false;
+  std::string device_timeout = "50ms";
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -70,6 +71,10 @@ int main(int argc, char** argv) {
   cli.add_flag("--anchor-on-status", spec.anchor_on_first_status,
                "hold until the machine reports and start the virtual tool there (a restarted station)");
   cli.add_flag("--status-line", status_line_on, "print one live status line while running");
+  cli.add_option("--device-timeout", device_timeout,
+                 "a device call blocking this long is a dead device (force zero, tool held until re-armed); "
+                 "shorter stalls are the host's scheduling")
+      ->capture_default_str();
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
@@ -83,6 +88,7 @@ int main(int argc, char** argv) {
     spec.contact = contact_model_from_string(contact);
     if (plot && spec.record_dir.empty()) throw ConfigError("--plot: needs --record DIR");
     delay = link::parse_duration(expect_delay, "--expect-delay");
+    spec.timing.call_fault_s = to_seconds(link::parse_duration(device_timeout, "--device-timeout"));
     if (link_kind == "dds") {
       link::LinkOptions lo;
       lo.domain_id = domain;
