@@ -30,8 +30,10 @@ std::string make_thread_realtime(int priority) {
   return {};
 }
 
-PeriodicThread::PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body)
-    : name_(std::move(name)), clock_(clock), rate_hz_(rate_hz), rt_priority_(rt_priority), body_(std::move(body)) {
+PeriodicThread::PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body,
+                               bool catch_up)
+    : name_(std::move(name)), clock_(clock), rate_hz_(rate_hz), rt_priority_(rt_priority), body_(std::move(body)),
+      catch_up_(catch_up) {
   if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
     throw std::invalid_argument("periodic thread '" + name_ + "': bad rate " + std::to_string(rate_hz));
   }
@@ -78,7 +80,7 @@ void PeriodicThread::run() {
     // rather than running a burst of back-to-back iterations.
     const MonoTime after = clock_.now();
     const MonoTime next = start + Nanos{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * period_ns_f))};
-    if (after - next >= Nanos{period_ns}) {
+    if (!catch_up_ && after - next >= Nanos{period_ns}) {
       const auto skip = static_cast<std::int64_t>(static_cast<double>((after - start).count()) / period_ns_f) + 1;
       timing_.overruns += static_cast<std::uint64_t>(skip - k);
       k = skip;

@@ -29,13 +29,17 @@ struct LoopTiming {
 
 // Runs body(deadline, wake_late_ns, period_ns) every period on its own thread.
 // The body returns its own duration in ns (it measures the part that is its
-// job). Lateness of a whole period or more counts an overrun and the loop
-// skips to the next future deadline rather than bursting to catch up.
+// job). Lateness of a whole period or more counts an overrun. Then a loop
+// whose output is a feel (the haptic loop) skips to the next future deadline
+// rather than bursting; a loop that plans one setpoint per period (the
+// analysis loop, catch_up) runs every missed deadline back to back, because
+// the machine plays the stream at its planned cadence and a skipped period
+// would be a hole in it.
 class PeriodicThread {
  public:
   using Body = std::function<std::int64_t(MonoTime deadline, std::int64_t wake_late_ns, std::int64_t period_ns)>;
 
-  PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body);
+  PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body, bool catch_up = false);
   ~PeriodicThread();
   PeriodicThread(const PeriodicThread&) = delete;
   PeriodicThread& operator=(const PeriodicThread&) = delete;
@@ -55,6 +59,7 @@ class PeriodicThread {
   double rate_hz_;
   int rt_priority_;
   Body body_;
+  bool catch_up_;
   LoopTiming timing_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> rt_done_{false};
