@@ -9,10 +9,12 @@
 
 add_library(telemill_machine_core
   core/src/backlash.cpp
+  core/src/catchup.cpp
   core/src/config.cpp
   core/src/drive.cpp
   core/src/machine_core.cpp
   core/src/playout.cpp
+  core/src/slew.cpp
   core/src/trajectory.cpp
   core/src/validator.cpp
 )

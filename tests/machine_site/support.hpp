@@ -73,6 +73,14 @@ class Harness {
     app_->step_to(now_);
     now_ = now_ + period_;
   }
+  // The host stalls the servo thread for s: the cycles due meanwhile are
+  // missed, one runs late at the end, and the loop is back on its grid.
+  void stall(double s) {
+    now_ = now_ + seconds_to_nanos(s);
+    clock_.set(now_);
+    app_->step_late(now_);
+    now_ = app_->next_deadline();
+  }
   void run_for(double s) {
     const MonoTime end = now_ + seconds_to_nanos(s);
     while (now_ < end) tick();

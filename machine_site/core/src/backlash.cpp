@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "telemill/machine_site/slew.hpp"
+
 namespace telemill::machine_site {
 
 BacklashCompensator::BacklashCompensator(const std::array<Axis, 3>& axes, bool enabled)
@@ -43,25 +45,7 @@ const std::array<double, 3>& BacklashCompensator::update(const std::array<double
       }
     }
     // Trapezoidal slew of the offset toward its target.
-    const double target = dir_[i] * 0.5 * a.backlash_mm;
-    const double err = target - offset_[i];
-    if (std::fabs(err) < 1e-12 && std::fabs(vel_[i]) < 1e-12) {
-      offset_[i] = target;
-      vel_[i] = 0.0;
-      continue;
-    }
-    // Fastest speed from which the offset can still stop at the target.
-    const double v_stop = std::sqrt(2.0 * a.accel_mm_s2 * std::fabs(err));
-    const double v_want = std::copysign(std::min(a.speed_mm_s, v_stop), err);
-    const double dv_max = a.accel_mm_s2 * dt_s;
-    vel_[i] += std::clamp(v_want - vel_[i], -dv_max, dv_max);
-    double step = vel_[i] * dt_s;
-    // Land exactly on the target instead of overshooting by a fraction of a tick.
-    if ((err > 0.0 && step >= err) || (err < 0.0 && step <= err)) {
-      step = err;
-      vel_[i] = 0.0;
-    }
-    offset_[i] += step;
+    slew_toward(dir_[i] * 0.5 * a.backlash_mm, a.speed_mm_s, a.accel_mm_s2, dt_s, offset_[i], vel_[i]);
   }
   return offset_;
 }

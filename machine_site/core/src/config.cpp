@@ -37,6 +37,8 @@ void validate_core_config(const CoreConfig& cfg, const MachineProfile& profile) 
   }
   positive("backlash_speed_fraction", cfg.backlash_speed_fraction);
   positive("backlash_accel_fraction", cfg.backlash_accel_fraction);
+  positive("catchup_speed_fraction", cfg.catchup_speed_fraction);
+  positive("catchup_accel_fraction", cfg.catchup_accel_fraction);
   const char* names[3] = {"x", "y", "z"};
   for (std::size_t i = 0; i < 3; ++i) {
     const AxisProfile& a = profile.axis[i];

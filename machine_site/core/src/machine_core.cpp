@@ -21,6 +21,15 @@ BacklashCompensator make_backlash(const MachineProfile& p, const CoreConfig& cfg
   return BacklashCompensator(ax, cfg.backlash_compensation);
 }
 
+StallCatchUp make_catchup(const MachineProfile& p, const CoreConfig& cfg) {
+  std::array<StallCatchUp::Axis, 3> ax{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    ax[i].speed_mm_s = cfg.catchup_speed_fraction * p.axis[i].max_speed_mm_s;
+    ax[i].accel_mm_s2 = cfg.catchup_accel_fraction * p.axis[i].max_accel_mm_s2;
+  }
+  return StallCatchUp(ax);
+}
+
 const MachineProfile& checked(const MachineProfile& p, const CoreConfig& cfg) {
   validate_core_config(cfg, p);
   return p;
@@ -40,7 +49,8 @@ MachineCore::MachineCore(const MachineProfile& profile, const CoreConfig& cfg, D
       latency_(cfg.playout_latency_s),
       traj_(field(profile, &AxisProfile::max_speed_mm_s), field(profile, &AxisProfile::max_accel_mm_s2),
             field(profile, &AxisProfile::min_mm), field(profile, &AxisProfile::max_mm)),
-      backlash_(make_backlash(profile, cfg)) {
+      backlash_(make_backlash(profile, cfg)),
+      catchup_(make_catchup(profile, cfg)) {
   // Until homed the position is unknown; the path sits at the envelope's
   // centre only so that the numbers are finite.
   const MachinePoint centre(0.5 * (profile.axis[0].min_mm + profile.axis[0].max_mm),
@@ -135,15 +145,33 @@ Status MachineCore::step(MonoTime now) noexcept {
       state_ == MachineState::ready || state_ == MachineState::running || state_ == MachineState::hold;
   if (output) {
     const std::array<double, 3> c = path_mm();
-    const std::array<double, 3>& o = backlash_.update(c, to_seconds(servo_period_));
+    const double dt_s = to_seconds(servo_period_);
+    const std::array<double, 3>& o = backlash_.update(c, dt_s);
     DriveTargets t;
     for (std::size_t i = 0; i < 3; ++i) t.motor_mm[i] = c[i] + o[i];
+    if (had_output_ && now.ns - last_target_ns_ > servo_period_.count()) {
+      // A stall: take the generator as it is and come back to the path.
+      std::array<double, 3> rate{};
+      for (std::size_t i = 0; i < 3; ++i) {
+        rate[i] = traj_.sample().v_M[static_cast<int>(i)] + backlash_.offset_speed_mm_s()[i];
+      }
+      catchup_.resync(t.motor_mm, rate, fb_, to_seconds(Nanos{t_next - now.ns}));
+      ++stall_resyncs_;
+    } else {
+      catchup_.update(dt_s);
+    }
+    for (std::size_t i = 0; i < 3; ++i) t.motor_mm[i] += catchup_.offset_mm()[i];
     t.t_ns = t_next;
     const Status ws = drive_.write(now, t);
     if (ws != Status::ok) {
       result = ws;
       enter_stop_state(MachineState::fault, Reason::drive_fault, now);
     }
+    had_output_ = true;
+    last_target_ns_ = t_next;
+  } else {
+    catchup_.reset();
+    had_output_ = false;
   }
   c_at_now_M_ = traj_.sample().p_M;
   have_c_at_now_ = true;
@@ -318,6 +346,8 @@ CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept
       end_stream();
       traj_.set_idle(cmd.p_M);
       backlash_.reset(path_mm());
+      catchup_.reset();
+      had_output_ = false;
       std::array<double, 3> motor{};
       const std::array<double, 3> c = path_mm();
       for (std::size_t i = 0; i < 3; ++i) motor[i] = c[i] + backlash_.offset_mm()[i];

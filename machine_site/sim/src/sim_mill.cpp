@@ -30,6 +30,8 @@ Status SimMillBackend::do_read(MonoTime now, DriveFeedback& out) noexcept {
     AxisFeedback& f = out.axis[i];
     f.motor_mm = a.motor_mm();
     f.table_mm = a.table_mm();
+    f.generator_mm = a.generator_mm(seconds(now.ns));
+    f.generator_rate_mm_s = a.generator_rate_mm_s(seconds(now.ns));
     f.steps_commanded = a.steps_commanded();
     f.steps_taken = a.steps_taken();
     f.steps_lost = a.steps_lost();

@@ -77,6 +77,11 @@ double StepperAxisSim::schedule_at(double t_s) const noexcept {
   return sched_s0_ + field_rate_sched_ * (t - sched_t0_s_);
 }
 
+double StepperAxisSim::generator_rate_mm_s(double t_s) const noexcept {
+  if (!scheduled_ || t_s >= sched_t1_s_ + kCoastS) return 0.0;
+  return field_rate_sched_ / spm_;
+}
+
 void StepperAxisSim::stop_steps() noexcept {
   scheduled_ = false;
   field_rate_ = 0.0;

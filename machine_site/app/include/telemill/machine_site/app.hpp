@@ -58,6 +58,11 @@ class MachineSiteApp {
 
   // Lock-step: every cycle with deadline <= t, each at its deadline.
   void step_to(MonoTime t) noexcept;
+  // Lock-step host stall: the deadlines before t are missed and skipped, and
+  // one cycle runs late at t, as the real-time loop does when the host stalls
+  // it; the next cycle is at the first deadline after t. Tests reproduce a
+  // stall with it, bit for bit.
+  void step_late(MonoTime t) noexcept;
   // Real time on the clock.
   void run_for(Nanos duration) noexcept;
   void run_until(const std::atomic<bool>& stop) noexcept;
@@ -67,6 +72,9 @@ class MachineSiteApp {
 
  private:
   void cycle(MonoTime now) noexcept;
+  // The next deadline after a cycle, skipping those already more than a
+  // period past at `after`.
+  void next_deadline_after(MonoTime after) noexcept;
   void run_loop(const std::atomic<bool>* stop, MonoTime end) noexcept;
 
   std::unique_ptr<DriveBackend> backend_;

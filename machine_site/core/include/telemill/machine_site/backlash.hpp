@@ -40,6 +40,8 @@ class BacklashCompensator {
   const std::array<double, 3>& update(const std::array<double, 3>& c_mm, double dt_s) noexcept;
 
   const std::array<double, 3>& offset_mm() const noexcept { return offset_; }
+  // How fast each offset is slewing, mm/s (0 outside a take-up).
+  const std::array<double, 3>& offset_speed_mm_s() const noexcept { return vel_; }
   bool enabled() const noexcept { return enabled_; }
   // True while an offset is still slewing (take-up in progress).
   bool slewing(int axis) const noexcept;

@@ -32,6 +32,12 @@ struct CoreConfig {
   bool backlash_compensation{true};
   double backlash_speed_fraction{0.5};
   double backlash_accel_fraction{0.5};
+  // The catch-up after a servo stall (catchup.hpp) moves the motor off the
+  // path and back within these fractions of the axis limits. Its change of
+  // speed per servo period, 10 a_max x 1 ms, is a third of the path's own
+  // change at a 30 Hz knot (a_max x 33 ms), which the motors follow.
+  double catchup_speed_fraction{1.0};
+  double catchup_accel_fraction{10.0};
   // When the backend reports lost steps (only a simulator can), fault.
   bool fault_on_lost_steps{true};
 };

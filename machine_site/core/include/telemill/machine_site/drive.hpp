@@ -12,6 +12,10 @@
 //   write(now, targets) -> the motor positions to reach by targets.t_ns
 //                          (normally now + one servo period): the step
 //                          generator spreads the steps over (now, t_ns].
+// After t_ns, until the next write, the generator keeps its rate for a while
+// (a late servo cycle must not stop the motor dead), then stops; read()
+// reports where it is and how fast it runs, so the core can take up from
+// there after a stall (catchup.hpp).
 // Positions are in machine space (mm), measured from the home reference.
 
 #include <array>
@@ -30,6 +34,10 @@ struct DriveTargets {
 struct AxisFeedback {
   double motor_mm{0.0};  // where the commanded step count puts the motor
   double table_mm{0.0};  // where the table is (a simulator knows; an open-loop drive reports motor_mm)
+  // The step generator's commanded path now, between steps (a drive that
+  // knows only its count reports motor_mm), and its rate.
+  double generator_mm{0.0};
+  double generator_rate_mm_s{0.0};
   std::uint64_t steps_commanded{0};  // step pulses emitted
   std::uint64_t steps_taken{0};      // pulses the rotor followed
   std::uint64_t steps_lost{0};       // pulses the rotor did not follow (slips), simulator only

@@ -26,6 +26,7 @@
 #include "telemill/core/profile.hpp"
 #include "telemill/core/status.hpp"
 #include "telemill/machine_site/backlash.hpp"
+#include "telemill/machine_site/catchup.hpp"
 #include "telemill/machine_site/config.hpp"
 #include "telemill/machine_site/drive.hpp"
 #include "telemill/machine_site/playout.hpp"
@@ -63,6 +64,9 @@ class MachineCore final : public MachineInbox {
   const MachineVec& commanded_v_M() const noexcept { return traj_.sample().v_M; }
   const std::array<double, 3>& backlash_offset_mm() const noexcept { return backlash_.offset_mm(); }
   bool backlash_slewing(int axis) const noexcept { return backlash_.slewing(axis); }
+  // True while the motor is on its way back to the path after a servo stall.
+  bool catching_up() const noexcept { return catchup_.active(); }
+  std::uint64_t stall_resyncs() const noexcept { return stall_resyncs_; }
   // Largest table-to-path distance including backlash take-ups (status
   // carries the one outside take-ups, where the proxy bound applies).
   double max_tracking_error_incl_takeup_mm() const noexcept { return max_tracking_error_incl_takeup_mm_; }
@@ -111,6 +115,10 @@ class MachineCore final : public MachineInbox {
   PlayoutLatencyChooser latency_;
   Trajectory traj_;
   BacklashCompensator backlash_;
+  StallCatchUp catchup_;
+  bool had_output_{false};        // the previous cycle wrote targets
+  std::int64_t last_target_ns_{0};  // and when they were due
+  std::uint64_t stall_resyncs_{0};
   DriveFeedback fb_{};
 
   MachineState state_{MachineState::disabled};

@@ -61,6 +61,9 @@ class StepperAxisSim {
   void advance(double t_s, double dt_s) noexcept;
 
   double motor_mm() const noexcept { return static_cast<double>(count_) / spm_ + origin_mm_; }
+  // The generator's commanded path at t (between steps) and its rate.
+  double generator_mm(double t_s) const noexcept { return schedule_at(t_s) / spm_ + origin_mm_; }
+  double generator_rate_mm_s(double t_s) const noexcept;
   double rotor_mm() const noexcept { return q_ / spm_ + origin_mm_; }
   double table_mm() const noexcept { return x_mm_ + origin_mm_; }
   double rotor_speed_rev_s() const noexcept { return w_ / usteps_per_rev_; }
