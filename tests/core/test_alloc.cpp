@@ -4,59 +4,20 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <random>
 
+#include "alloc_counter.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/coupling.hpp"
 #include "telemill/core/scenes.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-
-void* counted_alloc(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* counted_aligned(std::size_t n, std::align_val_t al) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace telemill {
 namespace {
 
 TEST(CoreAlloc, CounterWorks) {
-  const long before = g_allocations.load();
+  const std::uint64_t before = telemill::test::thread_allocations();
   auto* p = new int(3);
-  EXPECT_EQ(g_allocations.load(), before + 1);
+  EXPECT_EQ(telemill::test::thread_allocations(), before + 1);
   delete p;
 }
 
@@ -75,13 +36,14 @@ TEST(CoreAlloc, AnalysisStepAllocatesNothing) {
         // Targets prepared before counting: the loop itself must not allocate.
         std::vector<MachinePoint> targets;
         for (int k = 0; k < 3000; ++k) {
-          targets.emplace_back(lo.x() + u(rng) * (hi.x() - lo.x()), lo.y() + u(rng) * (hi.y() - lo.y()),
+          targets.emplace_back(lo.x() + u(rng) * (hi.x() - lo.x()),
+                               lo.y() + u(rng) * (hi.y() - lo.y()),
                                lo.z() + u(rng) * (hi.z() - lo.z()));
         }
         targets.emplace_back(std::nan(""), 0.0, 0.0);
         const double T = profile.update_period_s();
         int contacts = 0;
-        const long before = g_allocations.load();
+        const std::uint64_t before = telemill::test::thread_allocations();
         for (const auto& t : targets) {
           for (int r = 0; r < 5; ++r) {
             (void)model.step(t, T, vt);
@@ -89,7 +51,7 @@ TEST(CoreAlloc, AnalysisStepAllocatesNothing) {
           }
         }
         (void)model.step(targets[0], -1.0, vt);
-        EXPECT_EQ(g_allocations.load(), before) << prof << " " << scene;
+        EXPECT_EQ(telemill::test::thread_allocations(), before) << prof << " " << scene;
         if (scene != "plane") {
           EXPECT_GT(contacts, 0) << prof << " " << scene;
         }
@@ -103,14 +65,14 @@ TEST(CoreAlloc, CouplingForceAllocatesNothing) {
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> u(-40.0, 40.0);
   double sum = 0.0;
-  const long before = g_allocations.load();
+  const std::uint64_t before = telemill::test::thread_allocations();
   for (int k = 0; k < 100000; ++k) {
     CouplingOutput out;
     (void)coupling_force(g, HapticPoint(u(rng), u(rng), u(rng)), HapticVec(u(rng), 0, 0),
                          HapticPoint(u(rng), u(rng), u(rng)), HapticVec(), out);
     sum += out.f_H.x();
   }
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(telemill::test::thread_allocations(), before);
   EXPECT_TRUE(std::isfinite(sum));
 }
 

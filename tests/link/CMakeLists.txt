@@ -11,7 +11,7 @@ telemill_add_gtest(test_link_units
 
 telemill_add_gtest(test_link_alloc
   SOURCES test_link_alloc.cpp
-  LIBS telemill::link
+  LIBS telemill::link telemill_test_alloc_counter
   LABELS link
   TIMEOUT 120)
 

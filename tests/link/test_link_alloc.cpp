@@ -4,50 +4,15 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <thread>
 
+#include "alloc_counter.hpp"
 #include "telemill/link/machine_link.hpp"
 #include "telemill/link/station_link.hpp"
 
 namespace {
-thread_local bool t_counting = false;
-std::atomic<std::size_t> g_allocs{0};
-int* volatile sink = nullptr;
+int* volatile sink = nullptr;  // an escape, so the compiler cannot elide an allocation
 }  // namespace
-
-void* operator new(std::size_t n) {
-  if (t_counting) g_allocs.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-// Every variant is replaced, so that nothing allocated by one allocator is
-// freed by another (ASan reports such a mismatch).
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  if (t_counting) g_allocs.fetch_add(1);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  if (t_counting) g_allocs.fetch_add(1);
-  const auto al = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace telemill;
 using namespace telemill::link;
@@ -67,13 +32,13 @@ struct NullMachine final : MachineInbox {
 }  // namespace
 
 TEST(LinkAlloc, CountingWorks) {
-  g_allocs = 0;
-  t_counting = true;
+  std::uint64_t during = 0;
+  const std::uint64_t at = telemill::test::thread_allocations();
   int* p = new int(3);
   sink = p;  // escapes, so the compiler cannot elide the allocation
-  t_counting = false;
+  during += telemill::test::thread_allocations() - at;
   delete sink;
-  EXPECT_EQ(g_allocs.load(), 1u);
+  EXPECT_EQ(during, 1u);
 }
 
 TEST(LinkAlloc, SendSetpointAllocatesNothing) {
@@ -85,15 +50,15 @@ TEST(LinkAlloc, SendSetpointAllocatesNothing) {
   sp.machine_id = 1;
   sp.session_id = 1;
   sp.period_ns = 1'000'000;
-  g_allocs = 0;
+  std::uint64_t during = 0;
   for (std::uint64_t i = 0; i < 2000; ++i) {
     sp.sequence = i;
-    t_counting = true;
+    const std::uint64_t at = telemill::test::thread_allocations();
     link.send_setpoint(sp);
-    t_counting = false;
+    during += telemill::test::thread_allocations() - at;
     if (i % 64 == 0) std::this_thread::sleep_for(1ms);  // let the publisher drain
   }
-  EXPECT_EQ(g_allocs.load(), 0u);
+  EXPECT_EQ(during, 0u);
   std::this_thread::sleep_for(300ms);
   // Every setpoint was either written or counted as dropped at the hand-off.
   const LinkStats s = link.stats();
@@ -110,13 +75,13 @@ TEST(LinkAlloc, PublishStatusAndAckAllocateNothing) {
   st.machine_id = 1;
   CommandAck ack;
   ack.machine_id = 1;
-  g_allocs = 0;
+  std::uint64_t during = 0;
   for (int i = 0; i < 500; ++i) {
-    t_counting = true;
+    const std::uint64_t at = telemill::test::thread_allocations();
     link.publish_status(st);
     link.publish_ack(ack);
-    t_counting = false;
+    during += telemill::test::thread_allocations() - at;
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  EXPECT_EQ(g_allocs.load(), 0u);
+  EXPECT_EQ(during, 0u);
 }

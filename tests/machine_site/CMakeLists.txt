@@ -16,7 +16,7 @@ telemill_add_gtest(test_machine_site_property
 # Replaces global operator new, so it is a program of its own.
 telemill_add_gtest(test_machine_site_alloc
   SOURCES test_alloc.cpp
-  LIBS ${MS_LIBS}
+  LIBS ${MS_LIBS} telemill_test_alloc_counter
   LABELS machine_site)
 
 # The binary end to end: replay the shipped CSV square in real time; the

@@ -2,39 +2,18 @@
 // counting one, and a full stream (with holds, commands, status) runs through
 // the core and the simulated mill while the count is watched.
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "alloc_counter.hpp"
 #include "support.hpp"
-
-namespace {
-std::atomic<std::uint64_t> g_allocs{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace telemill::machine_site::test {
 namespace {
 
 TEST(NoAllocation, CounterWorks) {
-  const std::uint64_t before = g_allocs.load();
-  auto* v = new std::vector<int>(100);
+  const std::uint64_t before = telemill::test::thread_allocations();
+  // Through a volatile pointer, so the compiler cannot elide the new-expression.
+  std::vector<int>* volatile v = new std::vector<int>(100);
   delete v;
-  EXPECT_GE(g_allocs.load() - before, 2u);
+  EXPECT_GE(telemill::test::thread_allocations() - before, 2u);
 }
 
 TEST(NoAllocation, ServoCycleWithStreamingHoldsAndCommands) {
@@ -51,14 +30,14 @@ TEST(NoAllocation, ServoCycleWithStreamingHoldsAndCommands) {
   Command estop = hold;
   estop.type = CommandType::estop;
 
-  const std::uint64_t before = g_allocs.load();
+  const std::uint64_t before = telemill::test::thread_allocations();
   h.play(d, d.back().rx + seconds_to_nanos(1.0));  // streams, then starves into HOLD
   h.inbox().on_command(hold, h.now());
   h.inbox().on_setpoint(sps.front(), h.now());  // a rejection
   h.run_for(0.2);
   h.inbox().on_command(estop, h.now());
   h.run_for(0.2);
-  const std::uint64_t during = g_allocs.load() - before;
+  const std::uint64_t during = telemill::test::thread_allocations() - before;
 
   EXPECT_EQ(during, 0u);
   EXPECT_EQ(h.counters().executed, sps.size());

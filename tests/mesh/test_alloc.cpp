@@ -1,31 +1,14 @@
 // The cycle queries of the mesh stencil, and the analysis step on it, do
-// not allocate: global operator new is replaced here and counted.
+// not allocate: the counting allocator (tests/support) watches them.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <random>
 
+#include "alloc_counter.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
 #include "test_parts.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace telemill;
 namespace tmm = telemill::mesh;
@@ -38,8 +21,9 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
   for (auto& b : part.bodies) {
     for (auto& v : b.vertices) v += base;
   }
-  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
-                               ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
+  for (const ToolShape tool :
+       {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
+        ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
     const auto s = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), "v corner");
     const VirtualToolModel model(prof, s, ContactModel::sliding);
     VirtualTool vt;
@@ -47,9 +31,10 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     int contacts = 0;
-    const long before = g_allocations.load();
+    const std::uint64_t before = telemill::test::thread_allocations();
     for (int k = 0; k < 600; ++k) {
-      const MachinePoint target(Eigen::Vector3d(base + Eigen::Vector3d(6 * u(rng), 6 * u(rng), 2 + 3 * u(rng))));
+      const MachinePoint target(
+          Eigen::Vector3d(base + Eigen::Vector3d(6 * u(rng), 6 * u(rng), 2 + 3 * u(rng))));
       ASSERT_EQ(model.step(target, prof.update_period_s(), vt), Status::ok);
       contacts += vt.has(kCollision);
       MachinePoint out;
@@ -58,7 +43,7 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
       (void)s->sweep_collides(vt.p_M, target);
       (void)s->clearance_mm(target, 5.0);
     }
-    EXPECT_EQ(g_allocations.load() - before, 0);
+    EXPECT_EQ(telemill::test::thread_allocations() - before, 0u);
     EXPECT_GT(contacts, 50);
   }
 }

@@ -11,7 +11,7 @@ telemill_add_gtest(test_os_contact SOURCES test_contact.cpp closed_loop_checks.c
 telemill_add_gtest(test_os_determinism SOURCES test_determinism.cpp LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_faults SOURCES test_faults.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
   LABELS operator_station)
-telemill_add_gtest(test_os_alloc SOURCES test_alloc.cpp LIBS ${OS_LIBS} LABELS operator_station)
+telemill_add_gtest(test_os_alloc SOURCES test_alloc.cpp LIBS ${OS_LIBS} telemill_test_alloc_counter LABELS operator_station)
 telemill_add_gtest(test_os_plot SOURCES test_plot.cpp LIBS ${OS_LIBS} telemill::plot LABELS operator_station)
 target_compile_definitions(test_os_replay PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 target_compile_definitions(test_os_determinism PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")

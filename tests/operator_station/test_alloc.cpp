@@ -5,44 +5,16 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "run_setup.hpp"
-
-namespace {
-std::atomic<std::uint64_t> g_allocs{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace telemill {
 namespace {
 
-std::unique_ptr<StationRun> make(const std::string& task, const std::string& machine, const std::string& device) {
+std::unique_ptr<StationRun> make(const std::string& task, const std::string& machine,
+                                 const std::string& device) {
   RunSpec spec;
   spec.task = task;
   spec.machine = machine;
@@ -52,10 +24,10 @@ std::unique_ptr<StationRun> make(const std::string& task, const std::string& mac
 }
 
 TEST(NoAllocation, CountingWorks) {
-  const auto before = g_allocs.load();
+  const auto before = telemill::test::thread_allocations();
   std::vector<int> v(100);  // the allocator calls ::operator new (not elidable)
   v[7] = 1;
-  EXPECT_EQ(g_allocs.load() - before, 1u);
+  EXPECT_EQ(telemill::test::thread_allocations() - before, 1u);
 }
 
 // Calls the loop bodies directly, the way the real-time threads do.
@@ -66,7 +38,8 @@ TEST(NoAllocation, HapticAndAnalysisLoopBodies) {
     auto& clock = dynamic_cast<SimClock&>(run->app->clock());
     HapticLoop& h = run->app->haptic_loop();
     AnalysisLoop& a = run->app->analysis_loop();
-    const auto before = g_allocs.load();
+    std::uint64_t writer_side = 0;
+    const auto before = telemill::test::thread_allocations();
     std::int64_t t = clock.now().ns;
     for (int k = 0; k < 20000; ++k) {  // 20 s at 1 kHz, analysis every 10th
       t += 1'000'000;
@@ -74,12 +47,12 @@ TEST(NoAllocation, HapticAndAnalysisLoopBodies) {
       h.step(MonoTime{t}, 0, 1'000'000);
       if (k % 10 == 0) a.step(MonoTime{t});
       if (k % 4000 == 0) {
-        const auto mid = g_allocs.load();
+        const auto mid = telemill::test::thread_allocations();
         run->app->recorder()->drain();  // the writer's side may allocate; it is not a loop
-        g_allocs.store(mid);
+        writer_side += telemill::test::thread_allocations() - mid;
       }
     }
-    EXPECT_EQ(g_allocs.load() - before, 0u) << m;
+    EXPECT_EQ(telemill::test::thread_allocations() - before - writer_side, 0u) << m;
     EXPECT_GT(h.stats().max_force_n, 0.1) << "the loops did no work";
     EXPECT_GT(a.stats().setpoints_sent, 1000u);
   }
@@ -89,9 +62,9 @@ TEST(NoAllocation, HapticAndAnalysisLoopBodies) {
 TEST(NoAllocation, LockstepScheduler) {
   auto run = make("trace-bump", "sherline-2001", "suzuki-2001");
   run->app->step_to(MonoTime{100'000'000});  // warm up (first log lines, file buffers)
-  const auto before = g_allocs.load();
+  const auto before = telemill::test::thread_allocations();
   run->app->scheduler().run_until(MonoTime{5'000'000'000});
-  EXPECT_EQ(g_allocs.load() - before, 0u);
+  EXPECT_EQ(telemill::test::thread_allocations() - before, 0u);
 }
 
 }  // namespace

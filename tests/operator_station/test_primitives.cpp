@@ -10,7 +10,7 @@
 #include "telemill/operator_station/histogram.hpp"
 #include "telemill/operator_station/lockstep.hpp"
 #include "telemill/operator_station/seqlock.hpp"
-#include "telemill/operator_station/spsc_ring.hpp"
+#include "telemill/core/spsc_ring.hpp"
 
 namespace telemill {
 namespace {

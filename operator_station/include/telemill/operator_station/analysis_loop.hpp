@@ -21,7 +21,7 @@
 #include "telemill/operator_station/commands.hpp"
 #include "telemill/operator_station/seqlock.hpp"
 #include "telemill/operator_station/snapshots.hpp"
-#include "telemill/operator_station/spsc_ring.hpp"
+#include "telemill/core/spsc_ring.hpp"
 
 namespace telemill {
 

@@ -21,7 +21,7 @@
 #include <thread>
 
 #include "telemill/operator_station/snapshots.hpp"
-#include "telemill/operator_station/spsc_ring.hpp"
+#include "telemill/core/spsc_ring.hpp"
 
 namespace telemill {
 

@@ -7,7 +7,7 @@
 #include <cstdint>
 
 #include "telemill/core/ports.hpp"
-#include "telemill/machine_site/spsc_ring.hpp"
+#include "telemill/core/spsc_ring.hpp"
 
 namespace telemill::machine_site {
 
@@ -24,8 +24,8 @@ class QueuedStatusSink final : public StatusSink {
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
 
  private:
-  SpscRing<MachineStatus, 256> status_;
-  SpscRing<CommandAck, 256> acks_;
+  SpscRing<MachineStatus> status_{256};
+  SpscRing<CommandAck> acks_{256};
   std::atomic<std::uint64_t> dropped_{0};
 };
 

@@ -24,13 +24,13 @@
 #include "telemill/core/messages.hpp"
 #include "telemill/core/ports.hpp"
 #include "telemill/core/profile.hpp"
+#include "telemill/core/spsc_ring.hpp"
 #include "telemill/core/status.hpp"
 #include "telemill/machine_site/backlash.hpp"
 #include "telemill/machine_site/catchup.hpp"
 #include "telemill/machine_site/config.hpp"
 #include "telemill/machine_site/drive.hpp"
 #include "telemill/machine_site/playout.hpp"
-#include "telemill/machine_site/spsc_ring.hpp"
 #include "telemill/machine_site/trajectory.hpp"
 #include "telemill/machine_site/validator.hpp"
 
@@ -105,8 +105,8 @@ class MachineCore final : public MachineInbox {
   Nanos servo_period_;
   Nanos status_period_;
 
-  SpscRing<RxSetpoint, kSetpointInbox> setpoint_rx_;
-  SpscRing<RxCommand, kCommandInbox> command_rx_;
+  SpscRing<RxSetpoint> setpoint_rx_{kSetpointInbox};
+  SpscRing<RxCommand> command_rx_{kCommandInbox};
   std::atomic<std::uint64_t> inbox_overflow_{0};
   std::atomic<bool> peer_alive_{true};
 

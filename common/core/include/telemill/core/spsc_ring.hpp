@@ -1,8 +1,9 @@
 #pragma once
-// A bounded single-producer single-consumer ring. Storage is allocated once,
-// at construction; push and pop never allocate, lock or block. A full ring
-// refuses the push (the producer counts it as a drop: the recorder reports
-// every drop and fails the run's summary).
+// A bounded single-producer single-consumer ring: the hand-off between a
+// real-time thread and another (transport to servo, loops to the recorder's
+// writer). Storage is allocated once, at construction; push and pop never
+// allocate, lock or block. A full ring refuses the push and the producer
+// counts it (the machine's inbox overflow, the recorder's drops).
 
 #include <atomic>
 #include <cstddef>
@@ -15,7 +16,9 @@ namespace telemill {
 
 template <typename T>
 class SpscRing {
-  static_assert(std::is_trivially_copyable_v<T>, "SpscRing holds plain records");
+  // Plain records (copying one cannot fail), so push and pop cannot throw.
+  static_assert(std::is_copy_assignable_v<T> && std::is_trivially_destructible_v<T>,
+                "SpscRing holds plain records");
 
  public:
   // capacity is rounded up to a power of two; throws when zero or absurd.
