@@ -193,11 +193,16 @@ int main(int argc, char** argv) {
   if (dds) {
     // Stay on the link (heartbeat alive) until the machine has played out
     // what is still in flight, so it ends the stream by running dry, not by
-    // declaring this station lost.
+    // declaring this station lost. The last setpoints have no later sample
+    // to carry them in its history, so the last sample goes out again every
+    // period meanwhile: one late or lost copy does not starve the end.
     const std::uint64_t sent = run->app->analysis_loop().stats().setpoints_sent;
     const auto until = std::chrono::steady_clock::now() + 2 * delay + std::chrono::seconds(8);
+    const auto period = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::duration<double>(1.0 / run->app->config().effective_analysis_rate_hz()));
     while (watched.executed() < sent && std::chrono::steady_clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      dds->repeat_last_batch();
+      std::this_thread::sleep_for(period);
     }
   }
   running.store(false);
@@ -214,6 +219,7 @@ int main(int argc, char** argv) {
     const link::LinkStats ls = dds->stats();
     extra["dds"] = {{"setpoints_sent", ls.setpoints_sent},
                     {"setpoints_dropped_local", ls.setpoints_dropped_local},
+                    {"batches_repeated", ls.batches_repeated},
                     {"commands_sent", ls.commands_sent},
                     {"commands_unmatched", ls.commands_unmatched},
                     {"status_received", ls.status_received},

@@ -343,6 +343,55 @@ TEST(LinkFaults, PartitionSwitchReportsLossAndRecovery) {
   EXPECT_GT(link.impairment_stats().dropped_partition, 0u);
 }
 
+TEST(LinkRedundancy, RepeatingTheLastSampleDeliversAStreamsLostEnd) {
+  // The final sample of a stream is lost (the machine's receive side
+  // partitioned while it goes out): nothing later carries it, until the
+  // station writes its last sample again.
+  RecordingMachineInbox machine_inbox;
+  RecordingStationInbox station_inbox;
+  LinkOptions mo = options(125);
+  mo.impairment_layer = true;
+  StationLink station(options(125), station_inbox);
+  MachineLink machine(mo, machine_inbox);
+  ASSERT_TRUE(station.wait_for_peer(20s));
+  ASSERT_TRUE(machine.wait_for_peer(20s));
+  Setpoint sp;
+  sp.machine_id = 1;
+  sp.session_id = 3;
+  sp.period_ns = 33'000'000;
+  auto send = [&](std::uint64_t seq) {
+    sp.sequence = seq;
+    sp.source_time_ns = static_cast<std::int64_t>(seq) * sp.period_ns;
+    sp.p_M = MachinePoint(1.0 + 0.01 * static_cast<double>(seq), 2.0, 3.0);
+    station.send_setpoint(sp);
+  };
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    send(k);
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(machine_inbox.wait(5s, [&] { return machine_inbox.setpoints.size() == 10; }));
+  machine.set_partitioned(true);
+  send(10);
+  for (int i = 0; i < 500 && station.stats().setpoints_sent < 11; ++i) std::this_thread::sleep_for(1ms);
+  ASSERT_EQ(station.stats().setpoints_sent, 11u);
+  std::this_thread::sleep_for(300ms);  // the receiver has it and drops it; well inside the 1 s lease
+  machine.set_partitioned(false);
+  EXPECT_GT(machine.impairment_stats().dropped_partition, 0u);
+  std::this_thread::sleep_for(200ms);
+  {
+    std::lock_guard<std::mutex> lk(machine_inbox.mu);
+    EXPECT_EQ(machine_inbox.setpoints.size(), 10u) << "the lost end arrived without a repeat";
+  }
+  station.repeat_last_batch();
+  ASSERT_TRUE(machine_inbox.wait(5s, [&] { return machine_inbox.setpoints.size() == 11; }));
+  std::lock_guard<std::mutex> lk(machine_inbox.mu);
+  EXPECT_EQ(machine_inbox.setpoints.back().sequence, 10u);
+  EXPECT_DOUBLE_EQ(machine_inbox.setpoints.back().p_M.x(), 1.1);
+  EXPECT_EQ(station.stats().batches_repeated, 1u);
+  // The rest of the repeated sample's history was already there: dropped, not delivered twice.
+  EXPECT_GE(machine.stats().setpoints_duplicate, 10u);
+}
+
 // ---------------------------------------------------- foreign garbage
 
 namespace {

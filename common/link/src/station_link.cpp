@@ -127,6 +127,9 @@ struct StationLink::Impl {
     while (!stop.load(std::memory_order_acquire)) {
       (void)wake.try_acquire_for(std::chrono::milliseconds(100));
       while (queue.try_pop(q)) write_batch(q);
+      if (repeat.exchange(false, std::memory_order_acq_rel) && history.size() > 0) {
+        if (setpoint_writer->write(&batch)) LinkCounters::inc(counters.batches_repeated);
+      }
     }
   }
 
@@ -155,6 +158,7 @@ struct StationLink::Impl {
   BoundedQueue<QueuedSetpoint, 256> queue;
   std::counting_semaphore<(1 << 30)> wake{0};
   std::atomic<bool> stop{false};
+  std::atomic<bool> repeat{false};  // repeat_last_batch() was called
 
   // Listeners before the session: they outlive every entity.
   WriterWatch setpoint_watch, command_watch, hb_watch;
@@ -188,6 +192,11 @@ void StationLink::send_setpoint(const Setpoint& sp) noexcept {
     LinkCounters::inc(impl_->counters.setpoints_dropped_local);
     return;
   }
+  impl_->wake.release();
+}
+
+void StationLink::repeat_last_batch() noexcept {
+  impl_->repeat.store(true, std::memory_order_release);
   impl_->wake.release();
 }
 

@@ -22,8 +22,6 @@
 
 namespace telemill::link {
 
-
-
 class StationLink final : public SetpointSink, public CommandSink {
  public:
   // Builds every DDS entity; throws std::runtime_error / std::invalid_argument
@@ -34,6 +32,12 @@ class StationLink final : public SetpointSink, public CommandSink {
   StationLink& operator=(const StationLink&) = delete;
 
   void send_setpoint(const Setpoint& sp) noexcept override;
+  // Writes the last sample again, unchanged (counted: batches_repeated). A
+  // stream's final setpoints have no later sample to carry them in its
+  // history, so a station ending a stream repeats its last sample once per
+  // period until the machine has played them; the machine site drops what it
+  // already has. Lock-free; the publisher thread does the writing.
+  void repeat_last_batch() noexcept;
   // Reliable; a command sent while no machine site is matched is lost and
   // counted (commands_unmatched): call wait_for_peer() first.
   void send_command(const Command& cmd) noexcept override;
