@@ -308,4 +308,48 @@ void PeerMonitor::on_data_available(dds::DataReader* reader) {
   }
 }
 
+void EndpointTopics::create(DomainSession& session, const LinkOptions& o, const char* own_hb_topic,
+                            const char* peer_hb_topic) {
+  const auto lease = session.reader_lease("telemill_heartbeat_reader");
+  if (o.heartbeat_period * 3 > lease) {
+    session.fail("heartbeat_period must be at most a third of the heartbeat liveliness lease");
+  }
+  setpoint_type = session.register_type<GuardedSetpointBatchType>();
+  status_type = session.register_type<GuardedStatusType>();
+  command_type = session.register_type<GuardedCommandType>();
+  ack_type = session.register_type<GuardedAckType>();
+  hb_type = session.register_type<GuardedHeartbeatType>();
+  setpoint = session.make_topic(kSetpointTopic, setpoint_type->getName());
+  status = session.make_topic(kStatusTopic, status_type->getName());
+  command = session.make_topic(kCommandTopic, command_type->getName());
+  ack = session.make_topic(kAckTopic, ack_type->getName());
+  own_hb = session.make_topic(own_hb_topic, hb_type->getName());
+  peer_hb = session.make_topic(peer_hb_topic, hb_type->getName());
+}
+
+std::uint64_t EndpointTopics::payloads_refused() const noexcept {
+  return setpoint_type->refused() + status_type->refused() + command_type->refused() + ack_type->refused() +
+         hb_type->refused();
+}
+
+bool wait_for_peer(const PeerMonitor& monitor, const WriterWatch& a, const WriterWatch& b,
+                   std::chrono::nanoseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  if (!monitor.wait_alive(timeout)) return false;
+  while (a.matched() == 0 || b.matched() == 0) {
+    if (std::chrono::steady_clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+void set_partitioned(const DomainSession& session, bool on) noexcept {
+  if (auto* imp = session.impairment()) imp->set_partitioned(on);
+}
+
+ImpairmentStats impairment_stats(const DomainSession& session) {
+  auto* imp = session.impairment();
+  return imp != nullptr ? imp->stats() : ImpairmentStats{};
+}
+
 }  // namespace telemill::link::detail

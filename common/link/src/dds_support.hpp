@@ -216,4 +216,27 @@ class PeerMonitor final : public dds::DataReaderListener {
   std::thread thread_;
 };
 
+// The five guarded types and six topics of an endpoint, the heartbeat topics
+// named from its own side. Declare it after the DomainSession and before the
+// writers and readers, so it dies after them and before the participant.
+struct EndpointTopics {
+  GuardedSetpointBatchType* setpoint_type{nullptr};
+  GuardedStatusType* status_type{nullptr};
+  GuardedCommandType* command_type{nullptr};
+  GuardedAckType* ack_type{nullptr};
+  GuardedHeartbeatType* hb_type{nullptr};
+  TopicPtr setpoint, status, command, ack, own_hb, peer_hb;
+
+  // Also checks the heartbeat period against the profile's liveliness lease.
+  void create(DomainSession& session, const LinkOptions& o, const char* own_hb_topic, const char* peer_hb_topic);
+  // Payloads the guarded types refused to decode, all topics together.
+  std::uint64_t payloads_refused() const noexcept;
+};
+
+// The parts of the endpoint API that do not depend on the side.
+bool wait_for_peer(const PeerMonitor& monitor, const WriterWatch& a, const WriterWatch& b,
+                   std::chrono::nanoseconds timeout);
+void set_partitioned(const DomainSession& session, bool on) noexcept;
+ImpairmentStats impairment_stats(const DomainSession& session);
+
 }  // namespace telemill::link::detail

@@ -107,33 +107,19 @@ struct MachineLink::Impl {
         monitor(o.machine_id, o.heartbeat_period, counters,
                 [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }),
         session(o, "telemill-machine-m" + std::to_string(o.machine_id)) {
-    const auto lease = session.reader_lease("telemill_heartbeat_reader");
-    if (o.heartbeat_period * 3 > lease) {
-      session.fail("heartbeat_period must be at most a third of the heartbeat liveliness lease");
-    }
-    setpoint_type = session.register_type<GuardedSetpointBatchType>();
-    status_type = session.register_type<GuardedStatusType>();
-    command_type = session.register_type<GuardedCommandType>();
-    ack_type = session.register_type<GuardedAckType>();
-    hb_type = session.register_type<GuardedHeartbeatType>();
-    setpoint_topic = session.make_topic(kSetpointTopic, setpoint_type->getName());
-    status_topic = session.make_topic(kStatusTopic, status_type->getName());
-    command_topic = session.make_topic(kCommandTopic, command_type->getName());
-    ack_topic = session.make_topic(kAckTopic, ack_type->getName());
-    own_hb_topic = session.make_topic(kMachineHeartbeatTopic, hb_type->getName());
-    peer_hb_topic = session.make_topic(kStationHeartbeatTopic, hb_type->getName());
+    topics.create(session, o, kMachineHeartbeatTopic, kStationHeartbeatTopic);
 
-    status_writer = session.make_writer(status_topic.get(), "telemill_status_writer", &status_watch,
+    status_writer = session.make_writer(topics.status.get(), "telemill_status_writer", &status_watch,
                                         WriterWatch::mask());
-    ack_writer = session.make_writer(ack_topic.get(), "telemill_ack_writer", &ack_watch, WriterWatch::mask());
-    hb_writer = session.make_writer(own_hb_topic.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
-    setpoint_reader = session.make_reader(setpoint_topic.get(), "telemill_setpoint_reader", &readers,
+    ack_writer = session.make_writer(topics.ack.get(), "telemill_ack_writer", &ack_watch, WriterWatch::mask());
+    hb_writer = session.make_writer(topics.own_hb.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
+    setpoint_reader = session.make_reader(topics.setpoint.get(), "telemill_setpoint_reader", &readers,
                                           MachineReaders::mask());
-    command_reader = session.make_reader(command_topic.get(), "telemill_command_reader", &readers,
+    command_reader = session.make_reader(topics.command.get(), "telemill_command_reader", &readers,
                                          MachineReaders::mask());
     readers.setpoint_reader = setpoint_reader.get();
     readers.command_reader = command_reader.get();
-    peer_hb_reader = session.make_reader(peer_hb_topic.get(), "telemill_heartbeat_reader", &monitor,
+    peer_hb_reader = session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor,
                                          PeerMonitor::mask());
     monitor.attach(hb_writer.get());
     monitor.start();
@@ -182,12 +168,7 @@ struct MachineLink::Impl {
   PeerMonitor monitor;
 
   DomainSession session;
-  GuardedSetpointBatchType* setpoint_type{nullptr};
-  GuardedStatusType* status_type{nullptr};
-  GuardedCommandType* command_type{nullptr};
-  GuardedAckType* ack_type{nullptr};
-  GuardedHeartbeatType* hb_type{nullptr};
-  TopicPtr setpoint_topic, status_topic, command_topic, ack_topic, own_hb_topic, peer_hb_topic;
+  EndpointTopics topics;
   WriterPtr status_writer, ack_writer, hb_writer;
   ReaderPtr setpoint_reader, command_reader, peer_hb_reader;
   std::thread publisher;
@@ -217,31 +198,15 @@ void MachineLink::publish_ack(const CommandAck& ack) noexcept {
 bool MachineLink::peer_alive() const noexcept { return impl_->monitor.alive(); }
 
 bool MachineLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  if (!impl_->monitor.wait_alive(timeout)) return false;
-  while (impl_->status_watch.matched() == 0 || impl_->ack_watch.matched() == 0) {
-    if (std::chrono::steady_clock::now() >= until) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
+  return detail::wait_for_peer(impl_->monitor, impl_->status_watch, impl_->ack_watch, timeout);
 }
 
-LinkStats MachineLink::stats() const noexcept {
-  const Impl& i = *impl_;
-  const std::uint64_t refused = i.setpoint_type->refused() + i.status_type->refused() + i.command_type->refused() +
-                                i.ack_type->refused() + i.hb_type->refused();
-  return i.counters.snapshot(refused);
-}
+LinkStats MachineLink::stats() const noexcept { return impl_->counters.snapshot(impl_->topics.payloads_refused()); }
 
 bool MachineLink::has_impairment_layer() const noexcept { return impl_->session.impairment() != nullptr; }
 
-void MachineLink::set_partitioned(bool on) noexcept {
-  if (auto* imp = impl_->session.impairment()) imp->set_partitioned(on);
-}
+void MachineLink::set_partitioned(bool on) noexcept { detail::set_partitioned(impl_->session, on); }
 
-ImpairmentStats MachineLink::impairment_stats() const {
-  auto* imp = impl_->session.impairment();
-  return imp != nullptr ? imp->stats() : ImpairmentStats{};
-}
+ImpairmentStats MachineLink::impairment_stats() const { return detail::impairment_stats(impl_->session); }
 
 }  // namespace telemill::link

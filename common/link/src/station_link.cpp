@@ -79,33 +79,19 @@ struct StationLink::Impl {
         monitor(o.machine_id, o.heartbeat_period, counters,
                 [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }),
         session(o, "telemill-station-m" + std::to_string(o.machine_id)) {
-    const auto lease = session.reader_lease("telemill_heartbeat_reader");
-    if (o.heartbeat_period * 3 > lease) {
-      session.fail("heartbeat_period must be at most a third of the heartbeat liveliness lease");
-    }
-    setpoint_type = session.register_type<GuardedSetpointBatchType>();
-    status_type = session.register_type<GuardedStatusType>();
-    command_type = session.register_type<GuardedCommandType>();
-    ack_type = session.register_type<GuardedAckType>();
-    hb_type = session.register_type<GuardedHeartbeatType>();
-    setpoint_topic = session.make_topic(kSetpointTopic, setpoint_type->getName());
-    status_topic = session.make_topic(kStatusTopic, status_type->getName());
-    command_topic = session.make_topic(kCommandTopic, command_type->getName());
-    ack_topic = session.make_topic(kAckTopic, ack_type->getName());
-    own_hb_topic = session.make_topic(kStationHeartbeatTopic, hb_type->getName());
-    peer_hb_topic = session.make_topic(kMachineHeartbeatTopic, hb_type->getName());
+    topics.create(session, o, kStationHeartbeatTopic, kMachineHeartbeatTopic);
 
-    setpoint_writer = session.make_writer(setpoint_topic.get(), "telemill_setpoint_writer", &setpoint_watch,
+    setpoint_writer = session.make_writer(topics.setpoint.get(), "telemill_setpoint_writer", &setpoint_watch,
                                           WriterWatch::mask());
-    command_writer = session.make_writer(command_topic.get(), "telemill_command_writer", &command_watch,
+    command_writer = session.make_writer(topics.command.get(), "telemill_command_writer", &command_watch,
                                          WriterWatch::mask());
-    hb_writer = session.make_writer(own_hb_topic.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
-    status_reader = session.make_reader(status_topic.get(), "telemill_status_reader", &readers,
+    hb_writer = session.make_writer(topics.own_hb.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
+    status_reader = session.make_reader(topics.status.get(), "telemill_status_reader", &readers,
                                         StationReaders::mask());
-    ack_reader = session.make_reader(ack_topic.get(), "telemill_ack_reader", &readers, StationReaders::mask());
+    ack_reader = session.make_reader(topics.ack.get(), "telemill_ack_reader", &readers, StationReaders::mask());
     readers.status_reader = status_reader.get();
     readers.ack_reader = ack_reader.get();
-    peer_hb_reader = session.make_reader(peer_hb_topic.get(), "telemill_heartbeat_reader", &monitor,
+    peer_hb_reader = session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor,
                                          PeerMonitor::mask());
     monitor.attach(hb_writer.get());
     monitor.start();
@@ -167,12 +153,7 @@ struct StationLink::Impl {
   std::mutex command_mu;  // send_command may be called from several threads
 
   DomainSession session;
-  GuardedSetpointBatchType* setpoint_type{nullptr};
-  GuardedStatusType* status_type{nullptr};
-  GuardedCommandType* command_type{nullptr};
-  GuardedAckType* ack_type{nullptr};
-  GuardedHeartbeatType* hb_type{nullptr};
-  TopicPtr setpoint_topic, status_topic, command_topic, ack_topic, own_hb_topic, peer_hb_topic;
+  EndpointTopics topics;
   WriterPtr setpoint_writer, command_writer, hb_writer;
   ReaderPtr status_reader, ack_reader, peer_hb_reader;
   std::thread publisher;
@@ -221,31 +202,15 @@ void StationLink::send_command(const Command& cmd) noexcept {
 bool StationLink::peer_alive() const noexcept { return impl_->monitor.alive(); }
 
 bool StationLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  if (!impl_->monitor.wait_alive(timeout)) return false;
-  while (impl_->command_watch.matched() == 0 || impl_->setpoint_watch.matched() == 0) {
-    if (std::chrono::steady_clock::now() >= until) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
+  return detail::wait_for_peer(impl_->monitor, impl_->command_watch, impl_->setpoint_watch, timeout);
 }
 
-LinkStats StationLink::stats() const noexcept {
-  const Impl& i = *impl_;
-  const std::uint64_t refused = i.setpoint_type->refused() + i.status_type->refused() + i.command_type->refused() +
-                                i.ack_type->refused() + i.hb_type->refused();
-  return i.counters.snapshot(refused);
-}
+LinkStats StationLink::stats() const noexcept { return impl_->counters.snapshot(impl_->topics.payloads_refused()); }
 
 bool StationLink::has_impairment_layer() const noexcept { return impl_->session.impairment() != nullptr; }
 
-void StationLink::set_partitioned(bool on) noexcept {
-  if (auto* imp = impl_->session.impairment()) imp->set_partitioned(on);
-}
+void StationLink::set_partitioned(bool on) noexcept { detail::set_partitioned(impl_->session, on); }
 
-ImpairmentStats StationLink::impairment_stats() const {
-  auto* imp = impl_->session.impairment();
-  return imp != nullptr ? imp->stats() : ImpairmentStats{};
-}
+ImpairmentStats StationLink::impairment_stats() const { return detail::impairment_stats(impl_->session); }
 
 }  // namespace telemill::link
