@@ -109,6 +109,7 @@ Summary merge(const SummaryInputs& in) {
                   {"tracking_error_incl_takeup_mm", num(ma, "max_tracking_error_incl_takeup_mm")},
                   {"servo", {{"cycles", u64(ma, "loop.cycles")},
                              {"overruns", u64(ma, "loop.overruns")},
+                             {"stall_catchups", u64(ma, "loop.stall_catchups")},
                              {"max_late_us", num(ma, "loop.max_late_us")}}}};
   if (!in.first_machine_file.empty() && in.first_machine_file != in.machine_file &&
       std::filesystem::exists(in.first_machine_file)) {

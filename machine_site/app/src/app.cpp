@@ -27,6 +27,7 @@ void MachineSiteApp::cycle(MonoTime now) noexcept {
   core_->step(now);
   ++stats_.cycles;
   stats_.drive_failures = backend_->cycle_stats().failures;
+  stats_.stall_catchups = core_->stall_resyncs();
 }
 
 void MachineSiteApp::step_to(MonoTime t) noexcept {

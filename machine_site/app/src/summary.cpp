@@ -34,6 +34,7 @@ std::string summary_json(const MachineStatus& st, const LoopStats& loop, const D
                    {"inbox_overflow", c.inbox_overflow}};
   j["loop"] = {{"cycles", loop.cycles},
                {"overruns", loop.overruns},
+               {"stall_catchups", loop.stall_catchups},
                {"max_late_us", static_cast<double>(loop.max_late_ns) * 1e-3},
                {"max_cycle_us", static_cast<double>(loop.max_cycle_ns) * 1e-3}};
   j["drive"] = {{"reads", drive.reads},
