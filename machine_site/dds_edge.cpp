@@ -12,8 +12,12 @@ nlohmann::json LatencyObserver::json() const {
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
     return static_cast<double>(v[k]) * 1e-6;
   };
-  return {{"count", latency_ns_.size()}, {"not_kept", not_kept_}, {"recovered", recovered_},
-          {"p50", q(0.5)},               {"p99", q(0.99)},        {"max", q(1.0)}};
+  return {{"count", latency_ns_.size()},
+          {"not_kept", not_kept_},
+          {"recovered", recovered_},
+          {"p50", q(0.5)},
+          {"p99", q(0.99)},
+          {"max", q(1.0)}};
 }
 
 void WatchedInbox::on_peer_alive(bool alive, MonoTime at) noexcept {
@@ -30,13 +34,20 @@ double WatchedInbox::first_lost_mono_s() const noexcept {
 }
 
 nlohmann::json link_stats_json(const link::LinkStats& s) {
-  return {{"batches_received", s.batches_received},   {"setpoints_delivered", s.setpoints_delivered},
-          {"recovered", s.setpoints_recovered},       {"duplicates", s.setpoints_duplicate},
-          {"missing", s.setpoints_missing},           {"commands_received", s.commands_received},
-          {"status_sent", s.status_sent},             {"status_dropped_local", s.status_dropped_local},
-          {"acks_sent", s.acks_sent},                 {"samples_invalid", s.samples_invalid},
-          {"samples_wrong_machine", s.samples_wrong_machine}, {"payloads_refused", s.payloads_refused},
-          {"heartbeats_received", s.heartbeats_received},     {"lost_events", s.peer_lost},
+  return {{"batches_received", s.batches_received},
+          {"setpoints_delivered", s.setpoints_delivered},
+          {"recovered", s.setpoints_recovered},
+          {"duplicates", s.setpoints_duplicate},
+          {"missing", s.setpoints_missing},
+          {"commands_received", s.commands_received},
+          {"status_sent", s.status_sent},
+          {"status_dropped_local", s.status_dropped_local},
+          {"acks_sent", s.acks_sent},
+          {"samples_invalid", s.samples_invalid},
+          {"samples_wrong_machine", s.samples_wrong_machine},
+          {"payloads_refused", s.payloads_refused},
+          {"heartbeats_received", s.heartbeats_received},
+          {"lost_events", s.peer_lost},
           {"peer_restarts", s.peer_restarts}};
 }
 

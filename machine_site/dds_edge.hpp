@@ -6,8 +6,8 @@
 #include <atomic>
 #include <memory>
 #include <nlohmann/json.hpp>
-
 #include <vector>
+
 #include "telemill/link/machine_link.hpp"
 
 namespace telemill::machine_site {

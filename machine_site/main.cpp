@@ -4,6 +4,7 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <sys/mman.h>
 
 #include <CLI/CLI.hpp>
@@ -14,7 +15,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <spdlog/spdlog.h>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -27,9 +27,9 @@
 #include "telemill/link/link_options.hpp"
 #include "telemill/link/machine_link.hpp"
 #include "telemill/link/parse.hpp"
-#include "telemill/machine_site/path_monitor.hpp"
 #include "telemill/machine_site/app.hpp"
 #include "telemill/machine_site/drive_config.hpp"
+#include "telemill/machine_site/path_monitor.hpp"
 #include "telemill/machine_site/queued_sink.hpp"
 #include "telemill/machine_site/setpoint_csv.hpp"
 #include "telemill/machine_site/summary.hpp"
@@ -39,7 +39,9 @@ namespace ms = telemill::machine_site;
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+extern "C" void on_signal(int) {
+  g_stop.store(true);
+}
 
 // "0.3s", "300ms"; "auto" gives -1 when allowed.
 double parse_seconds(const std::string& text, const std::string& option, bool allow_auto) {
@@ -152,8 +154,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   cli.add_option("--transport", transport, "DDS transport: udp or shm")->capture_default_str();
-  cli.add_option("--impair", impair, "link impairment of what this side receives, e.g. delay=250ms,jitter=20ms,loss=1%");
-  cli.add_option("--qos", qos_file, "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
+  cli.add_option("--impair", impair,
+                 "link impairment of what this side receives, e.g. delay=250ms,jitter=20ms,loss=1%");
+  cli.add_option("--qos", qos_file,
+                 "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
   cli.add_option("--scene", scene, "the part, for the path monitor's stencil check (analytic scene name)");
   CLI11_PARSE(cli, argc, argv);
 
@@ -272,16 +276,17 @@ int main(int argc, char** argv) {
 
     const telemill::MachineStatus& fin = app.core().status();
     const ms::LoopStats& loop = app.loop_stats();
-    spdlog::info("final: state {} ({}), executed {}, rejected {}, holds {}, steps commanded {}, lost {}, "
-                 "max tracking error {:.4f} mm, cycles {}, overruns {}, worst lateness {:.1f} us",
-                 telemill::to_string(fin.state), telemill::to_string(fin.reason), fin.counters.executed,
-                 fin.counters.rejected_total, fin.counters.holds, fin.counters.steps_commanded,
-                 fin.counters.steps_lost, fin.max_tracking_error_mm, loop.cycles, loop.overruns,
-                 static_cast<double>(loop.max_late_ns) * 1e-3);
+    spdlog::info(
+        "final: state {} ({}), executed {}, rejected {}, holds {}, steps commanded {}, lost {}, "
+        "max tracking error {:.4f} mm, cycles {}, overruns {}, worst lateness {:.1f} us",
+        telemill::to_string(fin.state), telemill::to_string(fin.reason), fin.counters.executed,
+        fin.counters.rejected_total, fin.counters.holds, fin.counters.steps_commanded, fin.counters.steps_lost,
+        fin.max_tracking_error_mm, loop.cycles, loop.overruns, static_cast<double>(loop.max_late_ns) * 1e-3);
     if (!summary_file.empty()) {
       std::ofstream out(summary_file);
       if (!out) throw std::runtime_error(summary_file + ": cannot write the summary");
-      nlohmann::json j = nlohmann::json::parse(ms::summary_json(fin, loop, app.backend().cycle_stats(), profile.name, backend));
+      nlohmann::json j =
+          nlohmann::json::parse(ms::summary_json(fin, loop, app.backend().cycle_stats(), profile.name, backend));
       const ms::MonitorCounts& mc = monitor.counts();
       j["monitor"] = {{"cycles", mc.cycles},
                       {"envelope_violations", mc.envelope_violations},

@@ -8,9 +8,9 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <csignal>
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "process.hpp"
-#include "telemill/core/clock.hpp"
 #include "summary.hpp"
+#include "telemill/core/clock.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/operator_station/tasks.hpp"
 
@@ -33,7 +33,9 @@ using telemill::demo::Child;
 namespace {
 
 std::atomic<bool> g_interrupted{false};
-extern "C" void on_signal(int) { g_interrupted.store(true); }
+extern "C" void on_signal(int) {
+  g_interrupted.store(true);
+}
 
 struct Options {
   std::string duration{"60s"};
@@ -54,9 +56,9 @@ struct Options {
   std::string out{"out/demo"};
   std::string transport{"udp"};
   std::string playout{"auto"};
-  std::string kill;             // "machine@10s" or "operator@10s"
-  std::string restart_after;    // restart the killed process after this long
-  std::string stall;            // "10s+3s": the whole link stalls at 10 s for 3 s
+  std::string kill;           // "machine@10s" or "operator@10s"
+  std::string restart_after;  // restart the killed process after this long
+  std::string stall;          // "10s+3s": the whole link stalls at 10 s for 3 s
   int domain{-1};
   std::uint32_t machine_id{1};
   std::uint64_t seed{1};
@@ -86,7 +88,8 @@ std::optional<Fault> parse_fault(const Options& o) {
     return std::nullopt;
   }
   const auto at = o.kill.find('@');
-  if (at == std::string::npos) throw std::invalid_argument("--kill: expected WHO@TIME such as machine@10s, got '" + o.kill + "'");
+  if (at == std::string::npos)
+    throw std::invalid_argument("--kill: expected WHO@TIME such as machine@10s, got '" + o.kill + "'");
   Fault f;
   f.who = o.kill.substr(0, at);
   if (f.who != "machine" && f.who != "operator") {
@@ -121,7 +124,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_option("--profile", o.profile, "machine profile: sherline-2001, hobby-router")->capture_default_str();
   cli.add_option("--device", o.device, "haptic device profile")->capture_default_str();
-  cli.add_option("--scene", o.scene, "analytic scene: plane, bump-ball, bump-flat, thin-wall (default: the task's own)");
+  cli.add_option("--scene", o.scene,
+                 "analytic scene: plane, bump-ball, bump-flat, thin-wall (default: the task's own)");
   cli.add_option("--contact", o.contact, "contact model: sliding or sticking")->capture_default_str();
   cli.add_option("--summary", o.summary, "write the summary as JSON to FILE");
   cli.add_option("--out", o.out, "directory for logs, the recording and pictures")->capture_default_str();
@@ -158,26 +162,45 @@ int main(int argc, char** argv) {
     fs::remove(machine_summary);
     fs::remove(station_summary);
 
-    std::vector<std::string> link_args = {"--link",      "dds", "--domain", std::to_string(o.domain),
-                                          "--transport", o.transport, "--impair", spec, "--machine-id",
-                                          std::to_string(o.machine_id)};
+    std::vector<std::string> link_args = {
+        "--link",    "dds",      "--domain", std::to_string(o.domain), "--transport",
+        o.transport, "--impair", spec,       "--machine-id",           std::to_string(o.machine_id)};
     auto machine_argv = [&](int incarnation) {
-      std::vector<std::string> a = {(bin / "machine_site").string(), "--profile", o.profile, "--playout-latency",
-                                    o.playout, "--summary",
-                                    (incarnation == 0 ? machine_summary : out / "machine_summary_restarted.json").string()};
+      std::vector<std::string> a = {
+          (bin / "machine_site").string(),
+          "--profile",
+          o.profile,
+          "--playout-latency",
+          o.playout,
+          "--summary",
+          (incarnation == 0 ? machine_summary : out / "machine_summary_restarted.json").string()};
       // The machine site checks its path against the same part (defense in depth).
       a.insert(a.end(), {"--scene", o.scene.empty() ? telemill::default_scene_for_task(o.task) : o.scene});
       a.insert(a.end(), link_args.begin(), link_args.end());
       return a;
     };
     auto operator_argv = [&](int incarnation, std::chrono::nanoseconds run_for) {
-      std::vector<std::string> a = {(bin / "operator_station").string(),
-                                    "--profile", o.profile, "--device", o.device, "--task", o.task, "--contact",
-                                    o.contact, "--seed", std::to_string(o.seed), "--duration",
-                                    std::to_string(telemill::to_seconds(run_for)), "--summary",
-                                    (incarnation == 0 ? station_summary : out / "station_summary_restarted.json").string(),
-                                    "--record", (out / (incarnation == 0 ? "recording" : "recording_restarted")).string(),
-                                    "--plot", "--expect-delay", telemill::link::format_duration(delay + jitter)};
+      std::vector<std::string> a = {
+          (bin / "operator_station").string(),
+          "--profile",
+          o.profile,
+          "--device",
+          o.device,
+          "--task",
+          o.task,
+          "--contact",
+          o.contact,
+          "--seed",
+          std::to_string(o.seed),
+          "--duration",
+          std::to_string(telemill::to_seconds(run_for)),
+          "--summary",
+          (incarnation == 0 ? station_summary : out / "station_summary_restarted.json").string(),
+          "--record",
+          (out / (incarnation == 0 ? "recording" : "recording_restarted")).string(),
+          "--plot",
+          "--expect-delay",
+          telemill::link::format_duration(delay + jitter)};
       if (!o.scene.empty()) a.insert(a.end(), {"--scene", o.scene});
       if (incarnation > 0) a.push_back("--anchor-on-status");
       if (!o.quiet && incarnation == 0) a.push_back("--status-line");
@@ -227,13 +250,15 @@ int main(int argc, char** argv) {
           machine2 = std::make_unique<Child>("machine_site", machine_argv(1), out / "machine_site_restarted.log");
         } else {
           const auto left = duration - std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed());
-          station2 = std::make_unique<Child>("operator_station", operator_argv(1, std::max(left, std::chrono::nanoseconds(5s))),
+          station2 = std::make_unique<Child>("operator_station",
+                                             operator_argv(1, std::max(left, std::chrono::nanoseconds(5s))),
                                              out / "operator_station_restarted.log");
         }
         restart_done = true;
       }
       Child& current_station = station2 ? *station2 : *station;
-      const bool station_over = (fault && fault->who == "operator" && !restart_done) ? false : !current_station.running();
+      const bool station_over =
+          (fault && fault->who == "operator" && !restart_done) ? false : !current_station.running();
       if (station_over && fault_done && restart_done) break;
       if (elapsed() > station_deadline) {
         std::cerr << "telemill demo: the operator station did not finish in time; stopping it\n";

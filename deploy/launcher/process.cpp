@@ -53,7 +53,9 @@ Child::~Child() {
   }
 }
 
-bool Child::running() { return !wait_for(std::chrono::milliseconds(0)).has_value(); }
+bool Child::running() {
+  return !wait_for(std::chrono::milliseconds(0)).has_value();
+}
 
 void Child::signal(int sig) {
   if (pid_ > 0 && !code_) ::kill(pid_, sig);

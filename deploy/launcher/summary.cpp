@@ -37,8 +37,12 @@ json at(const json& j, const std::string& dotted, json fallback = nullptr) {
   return *cur;
 }
 
-std::uint64_t u64(const json& j, const std::string& path) { return at(j, path, 0).get<std::uint64_t>(); }
-double num(const json& j, const std::string& path) { return at(j, path, 0.0).get<double>(); }
+std::uint64_t u64(const json& j, const std::string& path) {
+  return at(j, path, 0).get<std::uint64_t>();
+}
+double num(const json& j, const std::string& path) {
+  return at(j, path, 0.0).get<double>();
+}
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -81,8 +85,10 @@ Summary merge(const SummaryInputs& in) {
                {"setpoints_executed", executed},
                {"setpoints_lost", clean ? (sent > received ? sent - received : 0) : 0},
                {"setpoints_recovered", u64(ma, "link.recovered")},
-               {"latency_ms", {{"p50", num(ma, "link.latency_ms.p50")}, {"p99", num(ma, "link.latency_ms.p99")},
-                               {"max", num(ma, "link.latency_ms.max")}}},
+               {"latency_ms",
+                {{"p50", num(ma, "link.latency_ms.p50")},
+                 {"p99", num(ma, "link.latency_ms.p99")},
+                 {"max", num(ma, "link.latency_ms.max")}}},
                {"lost_events_at_station", u64(st, "link.lost_events")},
                {"regained_events_at_station", u64(st, "link.regained_events")},
                {"lost_events_at_machine", u64(ma, "link.lost_events")}};
@@ -107,10 +113,11 @@ Summary merge(const SummaryInputs& in) {
                   {"reason", at(ma, "reason", "")},
                   {"playout_latency_ms", 1e3 * num(ma, "playout_latency_s")},
                   {"tracking_error_incl_takeup_mm", num(ma, "max_tracking_error_incl_takeup_mm")},
-                  {"servo", {{"cycles", u64(ma, "loop.cycles")},
-                             {"overruns", u64(ma, "loop.overruns")},
-                             {"stall_catchups", u64(ma, "loop.stall_catchups")},
-                             {"max_late_us", num(ma, "loop.max_late_us")}}}};
+                  {"servo",
+                   {{"cycles", u64(ma, "loop.cycles")},
+                    {"overruns", u64(ma, "loop.overruns")},
+                    {"stall_catchups", u64(ma, "loop.stall_catchups")},
+                    {"max_late_us", num(ma, "loop.max_late_us")}}}};
   if (!in.first_machine_file.empty() && in.first_machine_file != in.machine_file &&
       std::filesystem::exists(in.first_machine_file)) {
     s["machine"]["first_incarnation"] = load(in.first_machine_file, "the first machine site");
@@ -127,9 +134,11 @@ Summary merge(const SummaryInputs& in) {
   std::string problems;
   auto problem = [&](const std::string& p) { problems += (problems.empty() ? "" : "; ") + p; };
   if (clean && in.station_exit != 0) problem("operator station exited with " + std::to_string(in.station_exit));
-  if (in.machine_exit != 0 && in.machine_exit != 143) problem("machine site exited with " + std::to_string(in.machine_exit));
+  if (in.machine_exit != 0 && in.machine_exit != 143)
+    problem("machine site exited with " + std::to_string(in.machine_exit));
   if (clean && s["link"]["setpoints_lost"].get<std::uint64_t>() > 0) problem("setpoints lost on the link");
-  if (clean && executed != sent) problem("machine executed " + std::to_string(executed) + " of " + std::to_string(sent));
+  if (clean && executed != sent)
+    problem("machine executed " + std::to_string(executed) + " of " + std::to_string(sent));
   if (s["machine"]["steps_lost"].get<std::uint64_t>() > 0) problem("steps lost");
   for (const char* v : {"stencil_violations", "envelope_violations", "limit_violations"}) {
     if (s["machine"][v].get<std::uint64_t>() > 0) problem(std::string(v));
@@ -147,11 +156,11 @@ Summary merge(const SummaryInputs& in) {
     << "  haptic      " << fmt("%.0f", num(s, "haptic_loop.rate_hz")) << " Hz, period jitter p50 "
     << fmt("%.1f", num(s, "haptic_loop.period_jitter_us.p50")) << " us, p99 "
     << fmt("%.1f", num(s, "haptic_loop.period_jitter_us.p99")) << " us, max "
-    << fmt("%.0f", num(s, "haptic_loop.period_jitter_us.max")) << " us, overruns "
-    << u64(s, "haptic_loop.overruns") << "\n"
+    << fmt("%.0f", num(s, "haptic_loop.period_jitter_us.max")) << " us, overruns " << u64(s, "haptic_loop.overruns")
+    << "\n"
     << "  analysis    " << fmt("%.0f", num(s, "analysis_loop.rate_hz")) << " Hz, step p50 "
-    << fmt("%.2f", num(s, "analysis_loop.step_us.p50")) << " us, p99 " << fmt("%.2f", num(s, "analysis_loop.step_us.p99"))
-    << " us\n"
+    << fmt("%.2f", num(s, "analysis_loop.step_us.p50")) << " us, p99 "
+    << fmt("%.2f", num(s, "analysis_loop.step_us.p99")) << " us\n"
     << "  machine     " << s["machine"]["state"].get<std::string>() << ", steps lost " << s["machine"]["steps_lost"]
     << ", max tracking error " << fmt("%.4f", num(s, "machine.tracking_error_mm.max")) << " mm, violations: stencil "
     << s["machine"]["stencil_violations"] << ", envelope " << s["machine"]["envelope_violations"] << ", limits "

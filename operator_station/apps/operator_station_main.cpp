@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
   cli.add_option("--replay", spec.replay_file, "trajectory file for --backend replay (CSV: t_s,p_H_x_mm,...)");
-  cli.add_option("--task", spec.task, "scripted task: trace-bump, raster, hard-push, rapid, thin-wall, random, plane-scan")
+  cli.add_option("--task", spec.task,
+                 "scripted task: trace-bump, raster, hard-push, rapid, thin-wall, random, plane-scan")
       ->capture_default_str();
   cli.add_option("--scene", spec.scene, "analytic scene: plane, bump-ball, bump-flat, thin-wall (default: the task's)");
   cli.add_option("--contact", contact, "contact model: sliding | sticking")->capture_default_str();
@@ -65,7 +66,8 @@ int main(int argc, char** argv) {
   cli.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   cli.add_option("--transport", transport, "DDS transport: udp or shm")->capture_default_str();
   cli.add_option("--impair", impair, "link impairment of what this side receives, e.g. delay=250ms,loss=1%");
-  cli.add_option("--qos", qos_file, "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
+  cli.add_option("--qos", qos_file,
+                 "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
   cli.add_option("--expect-delay", expect_delay, "one-way link delay to allow for when waiting for the machine")
       ->capture_default_str();
   cli.add_flag("--anchor-on-status", spec.anchor_on_first_status,
@@ -145,9 +147,10 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
       if (watched.acks_accepted() < 2) {
-        spdlog::error("operator_station: the machine site did not accept enable and home ({} of 2 acks, {} accepted); "
-                      "its state is {}",
-                      watched.acks(), watched.acks_accepted(), to_string(watched.machine_state()));
+        spdlog::error(
+            "operator_station: the machine site did not accept enable and home ({} of 2 acks, {} accepted); "
+            "its state is {}",
+            watched.acks(), watched.acks_accepted(), to_string(watched.machine_state()));
         return 3;
       }
       spdlog::info("machine enabled and homed at ({:.3f}, {:.3f}, {:.3f}) mm", c.p_M.x(), c.p_M.y(), c.p_M.z());
@@ -164,8 +167,8 @@ int main(int argc, char** argv) {
     spdlog::warn("task '{}' leaves the workspace of device '{}' at scale {}: the grip will meet its hard stops",
                  run->task.name, run->device.name, run->app->config().effective_scale());
   }
-  spdlog::info("{} | machine {} | task {} on scene {} ({}) | {} s {}", run->app->device().describe(),
-               run->machine.name, run->task.name, run->scene.name, to_string(spec.contact), run->duration_s,
+  spdlog::info("{} | machine {} | task {} on scene {} ({}) | {} s {}", run->app->device().describe(), run->machine.name,
+               run->task.name, run->scene.name, to_string(spec.contact), run->duration_s,
                spec.lockstep ? "lock-step" : "real time");
   std::atomic<bool> running{true};
   std::thread status_printer;
@@ -175,7 +178,8 @@ int main(int argc, char** argv) {
       while (running.load()) {
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const bool alive = dds ? watched.peer_alive() && run->app->link_alive() : true;
-        std::fprintf(stdout, "\r%s", status_line(el, run->duration_s, watched, run->app->tool_snapshot().flags, alive).c_str());
+        std::fprintf(stdout, "\r%s",
+                     status_line(el, run->duration_s, watched, run->app->tool_snapshot().flags, alive).c_str());
         std::fflush(stdout);
         std::this_thread::sleep_for(std::chrono::milliseconds(250));
       }
@@ -237,7 +241,8 @@ int main(int argc, char** argv) {
   spdlog::info("final: {}", run->app->display_line());
   if (plot) {
     try {
-      for (const auto& f : plot::make_figures(spec.record_dir, spec.record_dir / "plots")) spdlog::info("wrote {}", f.string());
+      for (const auto& f : plot::make_figures(spec.record_dir, spec.record_dir / "plots"))
+        spdlog::info("wrote {}", f.string());
     } catch (const std::exception& e) {
       spdlog::error("plot: {}", e.what());
       return 1;

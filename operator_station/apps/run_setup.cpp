@@ -127,7 +127,9 @@ std::string StationRun::meta_json() const {
   j["envelope_max_M"] = p(machine.envelope_max_M());
   j["scene"] = {{"name", scene.name},
                 {"tool_radius_mm", scene.tool.radius_mm},
-                {"tool_kind", scene.tool.kind == ToolKind::ball ? "ball" : scene.tool.kind == ToolKind::flat ? "flat" : "bull_nose"},
+                {"tool_kind", scene.tool.kind == ToolKind::ball   ? "ball"
+                              : scene.tool.kind == ToolKind::flat ? "flat"
+                                                                  : "bull_nose"},
                 {"plane_z_mm", scene.plane_z_mm},
                 {"has_sphere", scene.has_sphere},
                 {"sphere_centre_M", p(scene.sphere_centre_M)},

@@ -25,13 +25,13 @@ struct RunSpec {
   std::string replay_file;          // backend replay
   std::string sdk_name{"default"};  // backend sdk
   std::string task{"trace-bump"};
-  std::string scene;                // empty: the task's own scene
+  std::string scene;  // empty: the task's own scene
   ContactModel contact{ContactModel::sliding};
-  double duration_s{0.0};           // 0: the task's length
+  double duration_s{0.0};  // 0: the task's length
   std::uint64_t seed{1};
   double haptic_rate_hz{1000.0};
-  double analysis_rate_hz{0.0};     // 0: the machine profile's
-  double scale{0.0};                // 0: the machine profile's
+  double analysis_rate_hz{0.0};  // 0: the machine profile's
+  double scale{0.0};             // 0: the machine profile's
   double stiffness_n_per_m{-1.0};
   double damping_n_s_per_m{-1.0};
   bool lockstep{true};

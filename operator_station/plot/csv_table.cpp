@@ -47,8 +47,8 @@ CsvTable CsvTable::load(const std::filesystem::path& file) {
       if (!f[i].empty()) {
         const auto r = std::from_chars(f[i].data(), f[i].data() + f[i].size(), v);
         if (r.ec != std::errc{} || r.ptr != f[i].data() + f[i].size()) {
-          throw std::runtime_error(t.source_ + ":" + std::to_string(line_no) + ": column '" +
-                                   std::string(head[i]) + "': not a number");
+          throw std::runtime_error(t.source_ + ":" + std::to_string(line_no) + ": column '" + std::string(head[i]) +
+                                   "': not a number");
         }
       }
       t.columns_[i].push_back(v);

@@ -55,7 +55,8 @@ bool any_finite(const std::vector<double>& v) {
 
 }  // namespace
 
-std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec, const std::filesystem::path& out_dir) {
+std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec,
+                                                const std::filesystem::path& out_dir) {
   const CsvTable h = CsvTable::load(rec / "haptic.csv");
   const CsvTable a = CsvTable::load(rec / "analysis.csv");
   const nlohmann::json meta = load_meta(rec / "meta.json");
@@ -66,7 +67,8 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
   std::vector<std::filesystem::path> written;
   const nlohmann::json scene = meta.value("scene", nlohmann::json::object());
   const std::string what = meta.value("task", std::string("run")) + " on " + scene.value("name", std::string("?")) +
-                           ", " + meta.value("machine", std::string("?")) + ", " + meta.value("contact", std::string("?"));
+                           ", " + meta.value("machine", std::string("?")) + ", " +
+                           meta.value("contact", std::string("?"));
 
   // ---- Fig. 6-1: X-Z trajectories ----
   {
@@ -80,7 +82,8 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
     if (scene.value("has_wall", false)) {
       const auto lo = scene["wall_min_M"], hi = scene["wall_max_M"];
       Series w;
-      const double x0 = lo[0].get<double>(), x1 = hi[0].get<double>(), z0 = lo[2].get<double>(), z1 = hi[2].get<double>();
+      const double x0 = lo[0].get<double>(), x1 = hi[0].get<double>(), z0 = lo[2].get<double>(),
+                   z1 = hi[2].get<double>();
       w.x = {x0, x1, x1, x0, x0};
       w.y = {z0, z0, z1, z1, z0};
       w.colour = "#a0522d";

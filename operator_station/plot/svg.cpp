@@ -143,16 +143,16 @@ std::string Chart::render(double bx, double by, double bw, double bh) const {
   for (double v = std::ceil(xr.first / xs) * xs; v <= xr.second + 1e-9 * xs; v += xs) {
     o << "<line x1=\"" << num(X(v)) << "\" y1=\"" << num(top) << "\" x2=\"" << num(X(v)) << "\" y2=\"" << num(bottom)
       << "\" stroke=\"#e4e4e4\"/>\n";
-    o << "<text x=\"" << num(X(v)) << "\" y=\"" << num(bottom + 14) << "\" text-anchor=\"middle\">"
-      << tick_text(v, xs) << "</text>\n";
+    o << "<text x=\"" << num(X(v)) << "\" y=\"" << num(bottom + 14) << "\" text-anchor=\"middle\">" << tick_text(v, xs)
+      << "</text>\n";
   }
   if (bands_.empty()) {
     const double ys = nice_step(yr.second - yr.first, 6);
     for (double v = std::ceil(yr.first / ys) * ys; v <= yr.second + 1e-9 * ys; v += ys) {
-      o << "<line x1=\"" << num(left) << "\" y1=\"" << num(Y(v)) << "\" x2=\"" << num(right) << "\" y2=\""
-        << num(Y(v)) << "\" stroke=\"#e4e4e4\"/>\n";
-      o << "<text x=\"" << num(left - 5) << "\" y=\"" << num(Y(v) + 4) << "\" text-anchor=\"end\">"
-        << tick_text(v, ys) << "</text>\n";
+      o << "<line x1=\"" << num(left) << "\" y1=\"" << num(Y(v)) << "\" x2=\"" << num(right) << "\" y2=\"" << num(Y(v))
+        << "\" stroke=\"#e4e4e4\"/>\n";
+      o << "<text x=\"" << num(left - 5) << "\" y=\"" << num(Y(v) + 4) << "\" text-anchor=\"end\">" << tick_text(v, ys)
+        << "</text>\n";
     }
   }
   o << "<text x=\"" << num(left + pw / 2) << "\" y=\"" << num(bottom + 32) << "\" text-anchor=\"middle\">"
@@ -212,8 +212,8 @@ std::string Chart::render(double bx, double by, double bw, double bh) const {
   // Band labels on the left; legend top-right.
   for (std::size_t r = 0; r < bands_.size(); ++r) {
     const double yc = 0.5 * (Y(static_cast<double>(bands_.size() - r)) + Y(static_cast<double>(bands_.size() - r - 1)));
-    o << "<text x=\"" << num(left - 6) << "\" y=\"" << num(yc + 4) << "\" text-anchor=\"end\">" << escape(bands_[r].label)
-      << "</text>\n";
+    o << "<text x=\"" << num(left - 6) << "\" y=\"" << num(yc + 4) << "\" text-anchor=\"end\">"
+      << escape(bands_[r].label) << "</text>\n";
   }
   double ly = top + 14;
   auto legend = [&](const std::string& label, const std::string& colour, const std::string& dash, double width) {

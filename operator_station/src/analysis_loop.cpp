@@ -7,9 +7,9 @@
 
 namespace telemill {
 
-AnalysisLoop::AnalysisLoop(const Clock& clock, const VirtualToolModel& model, AnalysisSetup setup,
-                           HapticMachineMap map, VirtualTool initial, const Seqlock<GripSnapshot>& grip,
-                           Seqlock<ToolSnapshot>& tool, const Seqlock<StatusSnapshot>& status, const LinkState& link,
+AnalysisLoop::AnalysisLoop(const Clock& clock, const VirtualToolModel& model, AnalysisSetup setup, HapticMachineMap map,
+                           VirtualTool initial, const Seqlock<GripSnapshot>& grip, Seqlock<ToolSnapshot>& tool,
+                           const Seqlock<StatusSnapshot>& status, const LinkState& link,
                            SpscRing<StationCommand>& commands, SetpointSink& sink, Recorder* recorder)
     : clock_(clock),
       model_(model),
@@ -61,9 +61,7 @@ void AnalysisLoop::apply_commands(const GripSnapshot& grip) noexcept {
         vt_.spindle_on = c.flag;
         vt_.spindle_rpm = c.flag ? c.value : 0.0;
         break;
-      case StationCommandType::coolant:
-        vt_.coolant_on = c.flag;
-        break;
+      case StationCommandType::coolant: vt_.coolant_on = c.flag; break;
       case StationCommandType::rearm_device:
         break;  // handled by the haptic loop; the map re-anchors when the grip is valid again
     }

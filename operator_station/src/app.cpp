@@ -36,7 +36,10 @@ nlohmann::json loop_json(const LoopTiming& t) {
 OperatorStationApp::OperatorStationApp(StationConfig config, std::shared_ptr<const Stencil> stencil,
                                        const MachinePoint& start_M, const DeviceFactory& make_device,
                                        SetpointSink& setpoints, CommandSink& commands, TimingMode mode)
-    : cfg_(std::move(config)), mode_(mode), stencil_(std::move(stencil)), setpoints_(setpoints),
+    : cfg_(std::move(config)),
+      mode_(mode),
+      stencil_(std::move(stencil)),
+      setpoints_(setpoints),
       machine_commands_(commands) {
   cfg_.validate();
   if (!stencil_) throw ConfigError("stencil: none given");
@@ -49,8 +52,8 @@ OperatorStationApp::OperatorStationApp(StationConfig config, std::shared_ptr<con
   }
   model_ = std::make_unique<VirtualToolModel>(cfg_.machine, stencil_, cfg_.contact);
   try {
-    gains_ = make_coupling_gains(cfg_.device, cfg_.stiffness_n_per_m, cfg_.damping_n_s_per_m,
-                                 1.0 / cfg_.haptic_rate_hz);
+    gains_ =
+        make_coupling_gains(cfg_.device, cfg_.stiffness_n_per_m, cfg_.damping_n_s_per_m, 1.0 / cfg_.haptic_rate_hz);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(std::string("coupling gains: ") + e.what());
   }
@@ -62,8 +65,8 @@ OperatorStationApp::OperatorStationApp(StationConfig config, std::shared_ptr<con
   }
   if (stencil_->collides(start_M)) {
     std::ostringstream os;
-    os << "start point (" << start_M.x() << ", " << start_M.y() << ", " << start_M.z()
-       << ") mm is inside the stencil (" << stencil_->describe() << ")";
+    os << "start point (" << start_M.x() << ", " << start_M.y() << ", " << start_M.z() << ") mm is inside the stencil ("
+       << stencil_->describe() << ")";
     throw ConfigError(os.str());
   }
   if (!make_device) throw ConfigError("device: no device factory");
@@ -77,8 +80,8 @@ OperatorStationApp::OperatorStationApp(StationConfig config, std::shared_ptr<con
   const Status st0 = device_->read(clock_->now(), s0);
   if (st0 != Status::ok) {
     device_->zero_force(clock_->now());
-    throw std::runtime_error("device " + device_->describe() + ": cannot read the initial position: " +
-                             std::string(to_string(st0)));
+    throw std::runtime_error("device " + device_->describe() +
+                             ": cannot read the initial position: " + std::string(to_string(st0)));
   }
   device_->zero_force(clock_->now());
   HapticMachineMap map(cfg_.effective_scale());
@@ -110,10 +113,9 @@ OperatorStationApp::OperatorStationApp(StationConfig config, std::shared_ptr<con
   // A new station run is a new stream. Lock-step runs start at 1 so that they
   // are reproducible; real-time runs take the wall clock so that a restarted
   // station never reuses a session id.
-  setup.first_session =
-      mode_ == TimingMode::lockstep
-          ? 1u
-          : static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
+  setup.first_session = mode_ == TimingMode::lockstep
+                            ? 1u
+                            : static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
   analysis_ = std::make_unique<AnalysisLoop>(*clock_, *model_, setup, map, vt0, grip_, tool_, status_, link_,
                                              station_commands_, setpoints_, recorder_.get());
   if (mode_ == TimingMode::lockstep) {
@@ -146,7 +148,9 @@ void OperatorStationApp::on_status(const MachineStatus& st, MonoTime rx_time) no
   status_.store(s);
 }
 
-void OperatorStationApp::on_ack(const CommandAck&, MonoTime) noexcept { acks_.fetch_add(1, std::memory_order_relaxed); }
+void OperatorStationApp::on_ack(const CommandAck&, MonoTime) noexcept {
+  acks_.fetch_add(1, std::memory_order_relaxed);
+}
 
 void OperatorStationApp::on_peer_alive(bool alive, MonoTime at) noexcept {
   const bool was = link_.alive.load(std::memory_order_acquire);
@@ -191,10 +195,9 @@ void OperatorStationApp::run_for(double seconds) {
   }
   const int hp = cfg_.realtime_priority ? cfg_.haptic_priority : 0;
   const int ap = cfg_.realtime_priority ? cfg_.analysis_priority : 0;
-  PeriodicThread haptic("haptic", *clock_, haptic_rate_hz_, hp,
-                        [this](MonoTime d, std::int64_t late, std::int64_t period) {
-                          return haptic_->step(d, late, period);
-                        });
+  PeriodicThread haptic(
+      "haptic", *clock_, haptic_rate_hz_, hp,
+      [this](MonoTime d, std::int64_t late, std::int64_t period) { return haptic_->step(d, late, period); });
   PeriodicThread analysis(
       "analysis", *clock_, analysis_rate_hz_, ap,
       [this](MonoTime d, std::int64_t, std::int64_t) { return analysis_->step(d); }, /*catch_up=*/true);
@@ -228,7 +231,9 @@ void OperatorStationApp::post(const StationCommand& c) noexcept {
   if (!station_commands_.try_push(c)) spdlog::warn("operator station: command queue full, command dropped");
 }
 
-void OperatorStationApp::set_clutch(bool engaged) noexcept { post({StationCommandType::clutch, engaged, 0.0}); }
+void OperatorStationApp::set_clutch(bool engaged) noexcept {
+  post({StationCommandType::clutch, engaged, 0.0});
+}
 void OperatorStationApp::set_scale(double scale) noexcept {
   if (!std::isfinite(scale) || scale <= 0.0) {
     spdlog::error("operator station: scale {} refused: must be finite and > 0", scale);
@@ -340,11 +345,11 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
                  {"forces_clipped", dc.force_clipped}};
   if (haptic_timing_) j["haptic"]["timing"] = loop_json(*haptic_timing_);
   const auto& as = analysis_->stats();
-  static constexpr const char* kFlagNames[6] = {"speed_limited", "accel_limited", "collision",
-                                                "envelope_limited", "braking", "held"};
+  static constexpr const char* kFlagNames[6] = {"speed_limited",    "accel_limited", "collision",
+                                                "envelope_limited", "braking",       "held"};
   nlohmann::json flags;
   for (int b = 0; b < 6; ++b) flags[kFlagNames[b]] = as.flag_counts[b];
-  j["analysis"] = {{"steps", as.steps},          {"setpoints_sent", as.setpoints_sent},
+  j["analysis"] = {{"steps", as.steps},           {"setpoints_sent", as.setpoints_sent},
                    {"held_steps", as.held_steps}, {"step_errors", as.step_errors},
                    {"reanchors", as.reanchors},   {"sessions", as.sessions},
                    {"flag_steps", flags}};

@@ -18,7 +18,9 @@ double StationConfig::effective_analysis_rate_hz() const {
   return analysis_rate_hz > 0.0 ? analysis_rate_hz : machine.update_rate_hz;
 }
 
-double StationConfig::effective_scale() const { return scale > 0.0 ? scale : machine.haptic_scale; }
+double StationConfig::effective_scale() const {
+  return scale > 0.0 ? scale : machine.haptic_scale;
+}
 
 void StationConfig::validate() const {
   if (!std::isfinite(haptic_rate_hz) || haptic_rate_hz < 100.0 || haptic_rate_hz > 10000.0) {
@@ -49,7 +51,9 @@ void StationConfig::validate() const {
   if (analysis_ring < 64) bad("analysis_ring", static_cast<double>(analysis_ring), "must be >= 64 samples");
 }
 
-std::string to_string(ContactModel c) { return c == ContactModel::sticking ? "sticking" : "sliding"; }
+std::string to_string(ContactModel c) {
+  return c == ContactModel::sticking ? "sticking" : "sliding";
+}
 
 ContactModel contact_model_from_string(const std::string& s) {
   if (s == "sticking") return ContactModel::sticking;

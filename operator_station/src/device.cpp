@@ -12,7 +12,8 @@ HapticDevice::HapticDevice(const Clock& clock, double max_force_n, DeviceTiming 
     throw std::invalid_argument("device max_force_n must be finite and > 0, got " + std::to_string(max_force_n));
   }
   if (!std::isfinite(timing.call_budget_s) || timing.call_budget_s <= 0.0 || !std::isfinite(timing.stale_after_s) ||
-      timing.stale_after_s <= 0.0 || !std::isfinite(timing.call_fault_s) || timing.call_fault_s < timing.call_budget_s) {
+      timing.stale_after_s <= 0.0 || !std::isfinite(timing.call_fault_s) ||
+      timing.call_fault_s < timing.call_budget_s) {
     throw std::invalid_argument(
         "device timing: call_budget_s, call_fault_s and stale_after_s must be finite and > 0, "
         "call_fault_s >= call_budget_s");

@@ -41,8 +41,9 @@ std::int64_t HapticLoop::step(MonoTime now, std::int64_t wake_late_ns, std::int6
   if (!fault && rst == Status::ok && tool.valid && tool.epoch == epoch_) {
     // Tool into haptic space through the analysis loop's current map.
     const Eigen::Vector3d tool_H = (vec(tool.p_M) - vec(tool.offset_M)) * tool.scale;
-    const Eigen::Vector3d v_tool_H =
-        tool.period_s > 0.0 ? Eigen::Vector3d(vec(tool.step_M) * (tool.scale / tool.period_s)) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d v_tool_H = tool.period_s > 0.0
+                                         ? Eigen::Vector3d(vec(tool.step_M) * (tool.scale / tool.period_s))
+                                         : Eigen::Vector3d::Zero();
     rec.tool_H = xyz(tool_H);
     if (tool.clutch) {
       // Clutch held: the device moves freely (weight still cancelled).

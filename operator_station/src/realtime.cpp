@@ -32,14 +32,20 @@ std::string make_thread_realtime(int priority) {
 
 PeriodicThread::PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body,
                                bool catch_up)
-    : name_(std::move(name)), clock_(clock), rate_hz_(rate_hz), rt_priority_(rt_priority), body_(std::move(body)),
+    : name_(std::move(name)),
+      clock_(clock),
+      rate_hz_(rate_hz),
+      rt_priority_(rt_priority),
+      body_(std::move(body)),
       catch_up_(catch_up) {
   if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
     throw std::invalid_argument("periodic thread '" + name_ + "': bad rate " + std::to_string(rate_hz));
   }
 }
 
-PeriodicThread::~PeriodicThread() { stop(); }
+PeriodicThread::~PeriodicThread() {
+  stop();
+}
 
 void PeriodicThread::start() {
   stop_.store(false, std::memory_order_release);
@@ -64,7 +70,8 @@ void PeriodicThread::run() {
   std::int64_t k = 0;
   MonoTime prev_wake = start;
   while (!stop_.load(std::memory_order_acquire)) {
-    const MonoTime deadline = start + Nanos{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * period_ns_f))};
+    const MonoTime deadline =
+        start + Nanos{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * period_ns_f))};
     clock_.sleep_until(deadline);
     const MonoTime wake = clock_.now();
     const std::int64_t late = (wake - deadline).count();

@@ -97,13 +97,14 @@ std::vector<TimedPoint> parse_replay(std::string_view text, const std::string& s
       double v[4];
       for (int c = 0; c < 4; ++c) {
         if (!parse_double(fields[idx[c]], v[c]) || !std::isfinite(v[c])) {
-          fail(src, line_no, std::string("column ") + kCols[c] + ": " + shown(fields[idx[c]]) +
-                                 " is not a finite number");
+          fail(src, line_no,
+               std::string("column ") + kCols[c] + ": " + shown(fields[idx[c]]) + " is not a finite number");
         }
       }
       if (!pts.empty() && !(v[0] > pts.back().t_s)) {
-        fail(src, line_no, "time " + std::to_string(v[0]) + " s does not increase (previous " +
-                               std::to_string(pts.back().t_s) + " s)");
+        fail(src, line_no,
+             "time " + std::to_string(v[0]) + " s does not increase (previous " + std::to_string(pts.back().t_s) +
+                 " s)");
       }
       pts.push_back(TimedPoint{v[0], HapticPoint(v[1], v[2], v[3])});
     }
@@ -147,6 +148,8 @@ Status ReplayDevice::backend_read(MonoTime now, DeviceSample& out) noexcept {
   return Status::ok;
 }
 
-Status ReplayDevice::backend_write(const HapticForce&, MonoTime) noexcept { return Status::ok; }
+Status ReplayDevice::backend_write(const HapticForce&, MonoTime) noexcept {
+  return Status::ok;
+}
 
 }  // namespace telemill

@@ -34,7 +34,9 @@ SdkDevice::~SdkDevice() {
   }
 }
 
-std::string SdkDevice::describe() const { return "SDK device '" + name_ + "' (" + model_ + ")"; }
+std::string SdkDevice::describe() const {
+  return "SDK device '" + name_ + "' (" + model_ + ")";
+}
 
 Status SdkDevice::backend_read(MonoTime now, DeviceSample& out) noexcept {
   double p_m[3];

@@ -9,9 +9,15 @@ int tm_sdk_open(const char*, tm_sdk_device** out) {
   if (out != nullptr) *out = nullptr;
   return -1;
 }
-int tm_sdk_info_get(tm_sdk_device*, tm_sdk_info*) { return -2; }
-int tm_sdk_get_state(tm_sdk_device*, double*, double*, double*) { return -2; }
-int tm_sdk_set_force(tm_sdk_device*, const double*) { return -2; }
+int tm_sdk_info_get(tm_sdk_device*, tm_sdk_info*) {
+  return -2;
+}
+int tm_sdk_get_state(tm_sdk_device*, double*, double*, double*) {
+  return -2;
+}
+int tm_sdk_set_force(tm_sdk_device*, const double*) {
+  return -2;
+}
 void tm_sdk_close(tm_sdk_device*) {}
 const char* tm_sdk_error_string(int code) {
   switch (code) {

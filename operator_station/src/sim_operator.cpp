@@ -25,8 +25,8 @@ void require_non_negative(double v, const char* key) {
 }  // namespace
 
 SimulatedOperatorDevice::SimulatedOperatorDevice(const Clock& clock, const DeviceProfile& device,
-                                                 HandTrajectory hand_path, HandParams hand,
-                                                 DeviceDynamicsParams dyn, DeviceTiming timing)
+                                                 HandTrajectory hand_path, HandParams hand, DeviceDynamicsParams dyn,
+                                                 DeviceTiming timing)
     : HapticDevice(clock, device.max_force_n, timing),
       profile_(device),
       path_(std::move(hand_path)),
@@ -72,12 +72,13 @@ void SimulatedOperatorDevice::integrate_to(double t_s) noexcept {
         const double ph = 1.7 * i;
         const double a = hand_.tremor_amplitude_mm;
         target_H.v[i] += a * (std::sin(w * script_t_s_ + ph) + 0.4 * std::sin(2.37 * w * script_t_s_ + 2.0 * ph));
-        target_v_H.v[i] += a * w * (std::cos(w * script_t_s_ + ph) + 0.4 * 2.37 * std::cos(2.37 * w * script_t_s_ + 2.0 * ph));
+        target_v_H.v[i] +=
+            a * w * (std::cos(w * script_t_s_ + ph) + 0.4 * 2.37 * std::cos(2.37 * w * script_t_s_ + 2.0 * ph));
       }
     }
     // Hand: spring-damper toward the scripted target, saturating.
-    Eigen::Vector3d f_hand = hand_.stiffness_n_per_m * (target_H.v * 1e-3 - x_m_) +
-                             hand_.damping_n_s_per_m * (target_v_H.v * 1e-3 - v_m_s_);
+    Eigen::Vector3d f_hand =
+        hand_.stiffness_n_per_m * (target_H.v * 1e-3 - x_m_) + hand_.damping_n_s_per_m * (target_v_H.v * 1e-3 - v_m_s_);
     const double hand_mag = f_hand.norm();
     if (hand_mag > hand_.max_force_n) f_hand *= hand_.max_force_n / hand_mag;
     // Friction: Coulomb, regularized below v_eps so it is continuous, plus viscous.

@@ -16,13 +16,13 @@ constexpr double kHardPushH_mm = 80.0;
 constexpr double kSettle_s = 0.5;
 
 struct Geometry {
-  double zp;         // plane height (tip may not go below)
-  double z_top;      // highest obstacle point for the tip
-  double z_above;    // safe travel height
-  MachinePoint c;    // scene centre (sphere centre or envelope middle on the plane)
-  double half;       // half-length of a pass across the scene, machine mm
-  double v;          // a speed the machine can follow on every axis
-  double press_M;    // light press depth, machine mm
+  double zp;       // plane height (tip may not go below)
+  double z_top;    // highest obstacle point for the tip
+  double z_above;  // safe travel height
+  MachinePoint c;  // scene centre (sphere centre or envelope middle on the plane)
+  double half;     // half-length of a pass across the scene, machine mm
+  double v;        // a speed the machine can follow on every axis
+  double press_M;  // light press depth, machine mm
 };
 
 Geometry geometry(const AnalyticSceneInfo& s, const MachineProfile& m, double scale) {
@@ -80,7 +80,9 @@ void follow(std::vector<Waypoint>& out, const AnalyticSceneInfo& s, double xa, d
 }
 
 // Uniform in [0,1) from the top 53 bits: the same on every standard library.
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
 
 }  // namespace
 
@@ -141,8 +143,8 @@ TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, co
                    wp(g.c.x() + h, y - 0.5 * h, g.zp - g.press_M, fast, 4.0)};
   } else if (name == "thin-wall") {
     if (!scene.has_wall) {
-      throw std::invalid_argument("task thin-wall needs a scene with a wall (scene 'thin-wall'), not '" +
-                                  scene.name + "'");
+      throw std::invalid_argument("task thin-wall needs a scene with a wall (scene 'thin-wall'), not '" + scene.name +
+                                  "'");
     }
     const Eigen::Vector3d lo = scene.wall_min_M.v;
     const Eigen::Vector3d hi = scene.wall_max_M.v;

@@ -14,8 +14,8 @@ HandTrajectory::HandTrajectory(std::vector<TimedPoint> knots) : knots_(std::move
       throw std::invalid_argument("hand trajectory: point " + std::to_string(i) + " is not finite");
     }
     if (i > 0 && !(k.t_s > knots_[i - 1].t_s)) {
-      throw std::invalid_argument("hand trajectory: time of point " + std::to_string(i) +
-                                  " does not increase (" + std::to_string(k.t_s) + " s)");
+      throw std::invalid_argument("hand trajectory: time of point " + std::to_string(i) + " does not increase (" +
+                                  std::to_string(k.t_s) + " s)");
     }
   }
 }
@@ -37,8 +37,8 @@ void HandTrajectory::sample(double t_s, HapticPoint& p_H, HapticVec& v_H) const 
     return;
   }
   // First knot with time > t_s; the segment is [it-1, it].
-  const auto it = std::upper_bound(knots_.begin(), knots_.end(), t_s,
-                                   [](double t, const TimedPoint& k) { return t < k.t_s; });
+  const auto it =
+      std::upper_bound(knots_.begin(), knots_.end(), t_s, [](double t, const TimedPoint& k) { return t < k.t_s; });
   const TimedPoint& b = *it;
   const TimedPoint& a = *(it - 1);
   const double dt = b.t_s - a.t_s;

@@ -4,13 +4,12 @@
 // feasible point and bisected; the best direction is then refined by random
 // local search. Slow and simple on purpose.
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <numbers>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace telemill::test {
 
@@ -28,9 +27,8 @@ struct BruteResult {
 // the answer is then also searched within that plane, a 1-D problem over
 // the in-plane ray direction with no kink.
 inline BruteResult brute_nearest(const Eigen::Vector3d& target, double max_mm,
-                                 const std::function<bool(const Eigen::Vector3d&)>& feasible,
-                                 int directions = 1000, int march = 150,
-                                 double plane_z = std::numeric_limits<double>::quiet_NaN()) {
+                                 const std::function<bool(const Eigen::Vector3d&)>& feasible, int directions = 1000,
+                                 int march = 150, double plane_z = std::numeric_limits<double>::quiet_NaN()) {
   BruteResult best;
   if (feasible(target)) {
     best.point = target;

@@ -5,10 +5,9 @@
 // configuration space the code under test uses. Tests check the code
 // against it.
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Core>
 
 #include "telemill/core/scenes.hpp"
 
@@ -36,8 +35,8 @@ inline double clearance(const AnalyticSceneInfo& s, const Eigen::Vector3d& p) {
       // Solid cylinder of radius r from the tip up.
       Eigen::Vector2d d(c.x() - p.x(), c.y() - p.y());
       const double dn = d.norm();
-      const Eigen::Vector2d q = dn > r ? Eigen::Vector2d(Eigen::Vector2d(p.x(), p.y()) + d * (r / dn))
-                                       : Eigen::Vector2d(c.x(), c.y());
+      const Eigen::Vector2d q =
+          dn > r ? Eigen::Vector2d(Eigen::Vector2d(p.x(), p.y()) + d * (r / dn)) : Eigen::Vector2d(c.x(), c.y());
       const double zq = std::clamp(c.z(), p.z(), p.z() + H);
       gap = (c - Eigen::Vector3d(q.x(), q.y(), zq)).norm() - s.sphere_radius_mm;
     }

@@ -36,8 +36,7 @@ TEST(CoreAlloc, AnalysisStepAllocatesNothing) {
         // Targets prepared before counting: the loop itself must not allocate.
         std::vector<MachinePoint> targets;
         for (int k = 0; k < 3000; ++k) {
-          targets.emplace_back(lo.x() + u(rng) * (hi.x() - lo.x()),
-                               lo.y() + u(rng) * (hi.y() - lo.y()),
+          targets.emplace_back(lo.x() + u(rng) * (hi.x() - lo.x()), lo.y() + u(rng) * (hi.y() - lo.y()),
                                lo.z() + u(rng) * (hi.z() - lo.z()));
         }
         targets.emplace_back(std::nan(""), 0.0, 0.0);

@@ -188,8 +188,8 @@ TEST(CoreAnalysis, CheckState) {
   EXPECT_EQ(rig.model.check_state(rig.at({1, 1, 20}), 0.0), Status::bad_period);
   // Moving fast straight at the sphere from close by: cannot brake in time.
   // Ball centre level with the sphere centre, 1 µm from contact.
-  VirtualTool vt = rig.at({c.x() - rig.info.sphere_radius_mm - rig.info.tool.radius_mm - 0.001, c.y(),
-                           c.z() - rig.info.tool.radius_mm});
+  VirtualTool vt = rig.at(
+      {c.x() - rig.info.sphere_radius_mm - rig.info.tool.radius_mm - 0.001, c.y(), c.z() - rig.info.tool.radius_mm});
   vt.step_M = MachineVec(0.04, 0, 0);
   EXPECT_EQ(rig.model.check_state(vt, rig.T()), Status::infeasible);
 }

@@ -59,8 +59,7 @@ TEST(CoreCoupling, SpringPullsGripTowardTool) {
   g.force_limit_n = 100.0;
   CouplingOutput out;
   // Tool 2 mm above the grip: force up, 0.8 N.
-  ASSERT_EQ(coupling_force(g, HapticPoint(0, 0, 0), HapticVec(), HapticPoint(0, 0, 2), HapticVec(), out),
-            Status::ok);
+  ASSERT_EQ(coupling_force(g, HapticPoint(0, 0, 0), HapticVec(), HapticPoint(0, 0, 2), HapticVec(), out), Status::ok);
   EXPECT_NEAR(out.f_H.z(), 0.8, 1e-12);
   EXPECT_FALSE(out.saturated);
   // Damping opposes the grip moving away from a still tool.

@@ -58,8 +58,11 @@ TEST(CoreProfile, AllDevicesLoad) {
     const char* name;
     double force, stiffness;
   };
-  const Expect devices[] = {{"touch", 3.3, 400}, {"phantom-desktop", 7.9, 1000}, {"falcon", 8, 3000},
-                            {"sigma7", 12, 4000}, {"suzuki-2001", 5, 500}};
+  const Expect devices[] = {{"touch", 3.3, 400},
+                            {"phantom-desktop", 7.9, 1000},
+                            {"falcon", 8, 3000},
+                            {"sigma7", 12, 4000},
+                            {"suzuki-2001", 5, 500}};
   for (const auto& e : devices) {
     const DeviceProfile d = device_profile_by_name(e.name);
     EXPECT_EQ(d.name, e.name);
@@ -138,8 +141,9 @@ TEST(CoreProfile, MalformedMachineProfilesNameTheKey) {
                "axis.x.backlsh_mm", "unknown key");
   expect_error(replace(g, "[axis.z]", "[axis.w]\nmin_mm = 1\n[axis.z]"), "axis.w", "unknown key");
   // min >= max
-  expect_error(replace(g, "max_mm = 10.0\ntravel_mm = 20.0\nmax_speed_mm_s = 1.0\nmax_accel_mm_s2 = 10.0\n"
-                          "steps_per_mm = 100.0\nbacklash_mm = 0.0\n[axis.z]",
+  expect_error(replace(g,
+                       "max_mm = 10.0\ntravel_mm = 20.0\nmax_speed_mm_s = 1.0\nmax_accel_mm_s2 = 10.0\n"
+                       "steps_per_mm = 100.0\nbacklash_mm = 0.0\n[axis.z]",
                        "max_mm = -1.0\ntravel_mm = 20.0\nmax_speed_mm_s = 1.0\nmax_accel_mm_s2 = 10.0\n"
                        "steps_per_mm = 100.0\nbacklash_mm = 0.0\n[axis.z]"),
                "axis.y.max_mm", "greater than min_mm");
@@ -153,8 +157,9 @@ TEST(CoreProfile, MalformedMachineProfilesNameTheKey) {
   expect_error(replace(g, "name = \"m\"", "name = \"\""), "name", "empty");
   expect_error(replace(g, "travel_mm = 20.0", "travel_mm = 5.0"), "axis.x.travel_mm", "exceeds");
   expect_error(replace(g, "spindle_max_rpm = 1000.0", "spindle_max_rpm = -1.0"), "spindle_max_rpm");
-  expect_error(replace(g, "min_mm = 0.0\nmax_mm = 10.0\ntravel_mm = 20.0\nmax_speed_mm_s = 1.0\n"
-                          "max_accel_mm_s2 = 10.0\nsteps_per_mm = 100.0\nbacklash_mm = 0.0\n",
+  expect_error(replace(g,
+                       "min_mm = 0.0\nmax_mm = 10.0\ntravel_mm = 20.0\nmax_speed_mm_s = 1.0\n"
+                       "max_accel_mm_s2 = 10.0\nsteps_per_mm = 100.0\nbacklash_mm = 0.0\n",
                        ""),
                "axis.x.min_mm", "missing");
 }
@@ -201,8 +206,7 @@ TEST(CoreProfile, MalformedDeviceProfilesNameTheKey) {
   expect_device_error(replace(g, "[100, 100.0, 80]", "[100, 100]"), "workspace_mm", "3 numbers");
   expect_device_error(replace(g, "[100, 100.0, 80]", "[100, \"a\", 80]"), "workspace_mm", "element 1");
   expect_device_error(replace(g, "grip_weight_n = 0.5", "grip_weight_n = 9"), "grip_weight_n");
-  expect_device_error(replace(g, "grip_weight_n = 0.5", "grip_weight_n = 0.5\ncolour = 1"), "colour",
-                      "unknown key");
+  expect_device_error(replace(g, "grip_weight_n = 0.5", "grip_weight_n = 0.5\ncolour = 1"), "colour", "unknown key");
 }
 
 TEST(CoreProfile, FilesAndNames) {
@@ -221,9 +225,7 @@ TEST(CoreProfile, ConfigDirFollowsEnvironment) {
   EXPECT_TRUE(std::filesystem::exists(shipped / "machines" / "sherline-2001.toml"));
   const auto dir = std::filesystem::temp_directory_path() / "telemill_profile_test";
   std::filesystem::create_directories(dir / "machines");
-  {
-    std::ofstream(dir / "machines" / "tiny.toml") << kGoodMachine;
-  }
+  { std::ofstream(dir / "machines" / "tiny.toml") << kGoodMachine; }
   ASSERT_EQ(setenv("TELEMILL_CONFIG_DIR", dir.c_str(), 1), 0);
   EXPECT_EQ(config_dir(), dir);
   EXPECT_EQ(machine_profile_by_name("tiny").name, "m");

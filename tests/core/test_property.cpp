@@ -72,8 +72,7 @@ TEST_P(CoreProperty, NeverInsideNeverOutsideNeverOverLimits) {
     // Within about one trajectory's travel of the obstacle's surface, so
     // that most trajectories can reach it.
     for (int tries = 0;; ++tries) {
-      vt.p_M = MachinePoint(Eigen::Vector3d(
-          (centre + gauss3() * (reach + brake_len * 0.5)).cwiseMax(lo).cwiseMin(hi)));
+      vt.p_M = MachinePoint(Eigen::Vector3d((centre + gauss3() * (reach + brake_len * 0.5)).cwiseMax(lo).cwiseMin(hi)));
       const double c = test::clearance(info, vt.p_M.v);
       if (c >= 0.0 && (c <= shell || tries > 200)) break;
     }
@@ -185,8 +184,8 @@ TEST(CorePropertyWall, ThinWallNeverPassedAtAnySpeed) {
       const VirtualToolModel model(profile, stencil, traj % 2 ? ContactModel::sticking : ContactModel::sliding);
       const double side = traj % 4 < 2 ? -1.0 : 1.0;
       VirtualTool vt;
-      vt.p_M = MachinePoint(xm + side * (0.2 + 4.0 * u01(rng)), ylo + (yhi - ylo) * u01(rng),
-                            zlo + (ztop - zlo) * u01(rng));
+      vt.p_M =
+          MachinePoint(xm + side * (0.2 + 4.0 * u01(rng)), ylo + (yhi - ylo) * u01(rng), zlo + (ztop - zlo) * u01(rng));
       const double speed = vmax * std::pow(10.0, 4.0 * u01(rng));
       Eigen::Vector3d h = vt.p_M.v;
       const Eigen::Vector3d dir(-side, (u01(rng) - 0.5) * 0.3, (u01(rng) - 0.5) * 0.3);

@@ -75,12 +75,12 @@ TEST_P(CoreSliding, NearestFreeMatchesBruteForce) {
     const Eigen::Vector3d q = stencil->project_free(t);
     ASSERT_GE(clearance(info, q), -kTol) << t.transpose();
     const double dq = (q - t).norm();
-    const auto bf = test::brute_nearest(t, dq * 1.5 + 0.05, [&](const Eigen::Vector3d& x) {
-      return clearance(info, x) >= 0.0;
-    }, 1000, 150, info.plane_z_mm);
+    const auto bf = test::brute_nearest(
+        t, dq * 1.5 + 0.05, [&](const Eigen::Vector3d& x) { return clearance(info, x) >= 0.0; }, 1000, 150,
+        info.plane_z_mm);
     ASSERT_LE(dq, bf.distance + 1e-6) << "code " << q.transpose() << " brute " << bf.point.transpose();
-    EXPECT_LE((q - bf.point).norm(), 1e-3) << "target " << t.transpose() << " code " << q.transpose()
-                                           << " brute " << bf.point.transpose();
+    EXPECT_LE((q - bf.point).norm(), 1e-3)
+        << "target " << t.transpose() << " code " << q.transpose() << " brute " << bf.point.transpose();
     // Through the interface: from straight above (free, clear line of
     // sight to the answer in these scenes) nearest_free gives the same.
     MachinePoint out;
@@ -125,8 +125,8 @@ TEST_P(CoreSliding, SlidingFromSurfaceMatchesBruteForce) {
     // code slides in: the code may be farther by about
     // step * sqrt(2 margin / radius), far below a micrometre.
     EXPECT_LE(dq, bf.distance + 1e-4) << "from " << from.transpose() << " target " << t.transpose();
-    EXPECT_LE((q - bf.point).norm(), 1e-3) << "from " << from.transpose() << " target " << t.transpose()
-                                           << " code " << q.transpose() << " brute " << bf.point.transpose();
+    EXPECT_LE((q - bf.point).norm(), 1e-3) << "from " << from.transpose() << " target " << t.transpose() << " code "
+                                           << q.transpose() << " brute " << bf.point.transpose();
     ++checked;
   }
   EXPECT_GE(checked, 5);

@@ -2,6 +2,8 @@
 // Runs the demo launcher (real DDS between a real machine_site process and a
 // real operator_station process) and returns its merged summary.
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -9,8 +11,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 namespace telemill::testing {
 
@@ -25,7 +25,9 @@ inline std::filesystem::path bin_dir() {
 }
 
 // Each call gets its own DDS domain so tests cannot hear each other.
-inline int fresh_domain(int salt) { return 20 + (static_cast<int>(::getpid()) * 7 + salt * 13) % 200; }
+inline int fresh_domain(int salt) {
+  return 20 + (static_cast<int>(::getpid()) * 7 + salt * 13) % 200;
+}
 
 inline DemoRun run_demo(const std::string& name, const std::vector<std::string>& args) {
   DemoRun r;

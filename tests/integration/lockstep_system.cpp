@@ -66,8 +66,7 @@ LockstepResult run_lockstep(const LockstepOptions& o) {
     link.deliver_due(t);
     machine.step_to(t);
     const machine_site::DriveFeedback& fb = machine.core().feedback();
-    res.machine.push_back({t.ns,
-                           MachinePoint(fb.axis[0].table_mm, fb.axis[1].table_mm, fb.axis[2].table_mm),
+    res.machine.push_back({t.ns, MachinePoint(fb.axis[0].table_mm, fb.axis[1].table_mm, fb.axis[2].table_mm),
                            machine.core().commanded_p_M()});
   };
   const double servo_hz = cfg.servo_rate_hz;

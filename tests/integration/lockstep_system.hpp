@@ -22,8 +22,8 @@ struct MachineSample {
 };
 
 struct LockstepResult {
-  std::vector<Setpoint> sent;             // every setpoint the station sent, in order
-  std::vector<MachineSample> machine;     // the machine at every servo cycle
+  std::vector<Setpoint> sent;          // every setpoint the station sent, in order
+  std::vector<MachineSample> machine;  // the machine at every servo cycle
   MachineStatus final_status{};
   double station_duration_s{0.0};
 };

@@ -31,9 +31,7 @@ class SimLink final : public SetpointSink, public CommandSink, public StatusSink
   void send_command(const Command& cmd) noexcept override { to_machine_.push_back({clock_.now() + delay_, cmd}); }
 
   // Machine site -> operator station.
-  void publish_status(const MachineStatus& st) noexcept override {
-    to_station_.push_back({clock_.now() + delay_, st});
-  }
+  void publish_status(const MachineStatus& st) noexcept override { to_station_.push_back({clock_.now() + delay_, st}); }
   void publish_ack(const CommandAck& ack) noexcept override { to_station_.push_back({clock_.now() + delay_, ack}); }
 
   // Delivers everything due at or before `now`, each stamped with its due time.

@@ -63,8 +63,8 @@ TEST(Faults, TwoMachineSitesShareOneDomainWithoutCrosstalk) {
     return run_demo("two_a", {"--duration", "12s", "--delay", "50ms", "--machine-id", "1", "--domain", domain});
   });
   auto b = std::async(std::launch::async, [&] {
-    return run_demo("two_b", {"--duration", "12s", "--delay", "50ms", "--machine-id", "2", "--task", "raster",
-                              "--domain", domain});
+    return run_demo(
+        "two_b", {"--duration", "12s", "--delay", "50ms", "--machine-id", "2", "--task", "raster", "--domain", domain});
   });
   const DemoRun ra = a.get();
   const DemoRun rb = b.get();

@@ -26,8 +26,7 @@ std::string slurp(const std::filesystem::path& p) {
 }
 
 std::filesystem::path scratch(const std::string& name) {
-  auto p = std::filesystem::temp_directory_path() /
-           ("telemill-lockstep-" + std::to_string(::getpid()) + "-" + name);
+  auto p = std::filesystem::temp_directory_path() / ("telemill-lockstep-" + std::to_string(::getpid()) + "-" + name);
   std::filesystem::remove_all(p);
   return p;
 }

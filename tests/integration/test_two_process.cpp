@@ -21,7 +21,6 @@ std::string explain(const DemoRun& r) {
          "\nstation log:\n" + tail_of(r.out_dir / "operator_station.log");
 }
 
-
 void expect_clean(const DemoRun& r) {
   ASSERT_FALSE(r.summary.is_discarded() || r.summary.is_null()) << explain(r);
   const auto& s = r.summary;

@@ -10,14 +10,13 @@
 //                   one command, then lingers --linger seconds and exits 0.
 // Prints "READY" once its endpoint exists and "PEER_ALIVE 0|1" on changes.
 
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <string>
 #include <thread>
-
-#include <CLI/CLI.hpp>
 
 #include "telemill/link/cli.hpp"
 #include "telemill/link/machine_link.hpp"
@@ -30,7 +29,9 @@ using namespace telemill;
 using namespace telemill::link;
 
 std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop.store(true); }
+void on_signal(int) {
+  g_stop.store(true);
+}
 
 class MachineEcho final : public MachineInbox {
  public:
@@ -139,10 +140,11 @@ int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::
   c.type = CommandType::feed_hold;
   link.send_command(c);
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(linger_s);
-  while (!g_stop.load() && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  while (!g_stop.load() && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const LinkStats s = link.stats();
-  std::printf("STATION sent=%llu acks=%llu machine_received=%llu\n",
-              static_cast<unsigned long long>(s.setpoints_sent), static_cast<unsigned long long>(inbox.acks_.load()),
+  std::printf("STATION sent=%llu acks=%llu machine_received=%llu\n", static_cast<unsigned long long>(s.setpoints_sent),
+              static_cast<unsigned long long>(inbox.acks_.load()),
               static_cast<unsigned long long>(inbox.last_received_.load()));
   std::fflush(stdout);
   return 0;

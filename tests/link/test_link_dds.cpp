@@ -2,16 +2,12 @@
 // spawns the other (telemill_link_peer). Every test uses its own DDS domain
 // (110..129) so that ctest can run them in parallel.
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
-#include <mutex>
-#include <random>
-#include <thread>
-#include <vector>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -19,7 +15,10 @@
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <vector>
 
 #include "telemill/link/convert.hpp"
 #include "telemill/link/guarded_types.hpp"
@@ -176,8 +175,8 @@ void machine_receives(int domain, const std::string& transport) {
   LinkOptions o = options(domain);
   o.transport = parse_transport(transport);
   MachineLink link(o, inbox);
-  auto station = spawn_peer("station", domain,
-                             {"--transport", transport, "--count", "3000", "--rate", "1000", "--session", "42"});
+  auto station =
+      spawn_peer("station", domain, {"--transport", transport, "--count", "3000", "--rate", "1000", "--session", "42"});
   ASSERT_TRUE(station->started());
   ASSERT_EQ(station->wait_exit(30s), 0);
   EXPECT_TRUE(inbox.wait(2s, [&] { return !inbox.commands.empty(); }));
@@ -191,8 +190,12 @@ void machine_receives(int domain, const std::string& transport) {
 }
 }  // namespace
 
-TEST(LinkProcesses, MachineReceivesStreamOverUdp) { machine_receives(111, "udp"); }
-TEST(LinkProcesses, MachineReceivesStreamOverShm) { machine_receives(112, "shm"); }
+TEST(LinkProcesses, MachineReceivesStreamOverUdp) {
+  machine_receives(111, "udp");
+}
+TEST(LinkProcesses, MachineReceivesStreamOverShm) {
+  machine_receives(112, "shm");
+}
 
 namespace {
 // The machine's receive path loses 10% of packets in bursts of exactly 7.
@@ -200,9 +203,8 @@ LinkStats lossy_run(int domain, std::uint32_t history, RecordingMachineInbox& in
   LinkOptions o = options(domain);
   o.impairment = parse_impairment_spec("loss=10%,burst=7,burst_model=fixed,seed=4");
   MachineLink link(o, inbox);
-  auto station = spawn_peer("station", domain,
-                             {"--count", "3000", "--rate", "1000", "--session", "9", "--history",
-                              std::to_string(history)});
+  auto station = spawn_peer(
+      "station", domain, {"--count", "3000", "--rate", "1000", "--session", "9", "--history", std::to_string(history)});
   EXPECT_EQ(station->wait_exit(40s), 0);
   const LinkStats s = link.stats();
   const ImpairmentStats is = link.impairment_stats();
@@ -594,8 +596,7 @@ TEST(LinkImpairmentProcesses, InjectedDelayIsApplied) {
   ASSERT_GE(log.ms.size(), 490u);
   std::sort(log.ms.begin(), log.ms.end());
   const double p50 = log.ms[log.ms.size() / 2];
-  std::printf("[ measured ] delay=100ms: latency min %.3f p50 %.3f max %.3f ms\n", log.ms.front(), p50,
-              log.ms.back());
+  std::printf("[ measured ] delay=100ms: latency min %.3f p50 %.3f max %.3f ms\n", log.ms.front(), p50, log.ms.back());
   EXPECT_GE(log.ms.front(), 100.0);  // never early
   EXPECT_LT(p50, 150.0);             // and not grossly late (functional check, not a benchmark)
   std::lock_guard<std::mutex> lk2(inbox.mu);

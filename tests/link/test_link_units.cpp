@@ -313,7 +313,7 @@ TEST(LinkRedundancy, FilterDeliversEachSequenceOnceAndCountsGaps) {
   EXPECT_EQ(f.accept(1, 4, missing), SequenceFilter::Verdict::duplicate);
   EXPECT_EQ(f.accept(1, 9, missing), SequenceFilter::Verdict::deliver);
   EXPECT_EQ(missing, 3u);
-  EXPECT_EQ(f.accept(2, 0, missing), SequenceFilter::Verdict::deliver);  // new session
+  EXPECT_EQ(f.accept(2, 0, missing), SequenceFilter::Verdict::deliver);    // new session
   EXPECT_EQ(f.accept(1, 9, missing), SequenceFilter::Verdict::duplicate);  // late sample of the old one
 }
 

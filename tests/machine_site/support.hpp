@@ -22,9 +22,15 @@
 
 namespace telemill::machine_site::test {
 
-inline MachineProfile sherline() { return machine_profile_by_name("sherline-2001"); }
-inline MachineProfile router() { return machine_profile_by_name("hobby-router"); }
-inline SimDriveConfig drive_for(const MachineProfile& p) { return load_drive_config(default_drive_file(p), p); }
+inline MachineProfile sherline() {
+  return machine_profile_by_name("sherline-2001");
+}
+inline MachineProfile router() {
+  return machine_profile_by_name("hobby-router");
+}
+inline SimDriveConfig drive_for(const MachineProfile& p) {
+  return load_drive_config(default_drive_file(p), p);
+}
 
 // Keeps acknowledgements (capacity reserved up front: no allocation in the
 // cycle) and the latest status.

@@ -182,8 +182,12 @@ void check_scene(const std::string& scene) {
   }
 }
 
-TEST(HoldPath, ThinWallEveryCutStopsOnTheStationsBrakingSegment) { check_scene("thin-wall"); }
-TEST(HoldPath, BumpBallEveryCutStopsOnTheStationsBrakingSegment) { check_scene("bump-ball"); }
+TEST(HoldPath, ThinWallEveryCutStopsOnTheStationsBrakingSegment) {
+  check_scene("thin-wall");
+}
+TEST(HoldPath, BumpBallEveryCutStopsOnTheStationsBrakingSegment) {
+  check_scene("bump-ball");
+}
 
 TEST(HoldPath, HoldBeforeTheFirstSegmentMovesNothing) {
   const MachineProfile profile = sherline();

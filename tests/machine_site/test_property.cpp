@@ -41,10 +41,10 @@ MachinePoint random_start(const MachineProfile& p, std::mt19937_64& rng) {
 }
 
 struct Outcome {
-  double worst_steps{0.0};          // outside take-up windows, in motor steps
-  double worst_over_bound{-1e9};    // worst of (error - bound), steps
+  double worst_steps{0.0};        // outside take-up windows, in motor steps
+  double worst_over_bound{-1e9};  // worst of (error - bound), steps
   std::array<double, 3> worst_axis{};
-  double worst_takeup_mm{-1e9};      // inside them
+  double worst_takeup_mm{-1e9};  // inside them
   std::uint64_t lost{0};
   MachineState state{MachineState::disabled};
   std::uint64_t rejected{0};
@@ -112,7 +112,8 @@ Outcome run_trial(const MachineProfile& profile, const StreamSpec& spec, bool co
     }
   }
   for (std::size_t i = 0; i < 3; ++i) {
-    if (out.worst_axis[i] > bound[i]) std::printf("  axis %zu: %.3f steps > bound %.3f\n", i, out.worst_axis[i], bound[i]);
+    if (out.worst_axis[i] > bound[i])
+      std::printf("  axis %zu: %.3f steps > bound %.3f\n", i, out.worst_axis[i], bound[i]);
   }
   return out;
 }
@@ -134,10 +135,18 @@ void check_followed(const MachineProfile& p, double duration_s, int trials, bool
               comp ? "on" : "off (half the gap subtracted)", worst, trials);
 }
 
-TEST(ProxyContract, SherlineFollowsFeasibleStreams) { check_followed(sherline(), 8.0, 16, true); }
-TEST(ProxyContract, SherlineWithoutCompensationWithinBacklash) { check_followed(sherline(), 8.0, 6, false); }
-TEST(ProxyContract, RouterFollowsFeasibleStreams) { check_followed(router(), 4.0, 12, true); }
-TEST(ProxyContract, RouterWithoutCompensationWithinBacklash) { check_followed(router(), 4.0, 4, false); }
+TEST(ProxyContract, SherlineFollowsFeasibleStreams) {
+  check_followed(sherline(), 8.0, 16, true);
+}
+TEST(ProxyContract, SherlineWithoutCompensationWithinBacklash) {
+  check_followed(sherline(), 8.0, 6, false);
+}
+TEST(ProxyContract, RouterFollowsFeasibleStreams) {
+  check_followed(router(), 4.0, 12, true);
+}
+TEST(ProxyContract, RouterWithoutCompensationWithinBacklash) {
+  check_followed(router(), 4.0, 4, false);
+}
 
 TEST(ProxyContract, LimitsAboveTheMachinesCapabilityLoseSteps) {
   // The operator side believes the Sherline can do 30x its speed and 100x its

@@ -24,14 +24,12 @@ struct StallOutcome {
 
 constexpr double kRecoveryS = 0.15;
 
-StallOutcome run_with_stalls(const CoreConfig& cfg, const std::vector<double>& stalls_s,
-                             std::uint64_t seed) {
+StallOutcome run_with_stalls(const CoreConfig& cfg, const std::vector<double>& stalls_s, std::uint64_t seed) {
   const MachineProfile profile = sherline();
   std::mt19937_64 rng(seed);
   Harness h(profile, cfg);
   std::array<double, 3> mid{};
-  for (std::size_t i = 0; i < 3; ++i)
-    mid[i] = 0.5 * (profile.axis[i].min_mm + profile.axis[i].max_mm);
+  for (std::size_t i = 0; i < 3; ++i) mid[i] = 0.5 * (profile.axis[i].min_mm + profile.axis[i].max_mm);
   const MachinePoint start(mid[0], mid[1], mid[2]);
   h.enable_and_home(start);
   const StreamSpec spec = spec_from(profile, 2.0 + 0.6 * static_cast<double>(stalls_s.size()));
@@ -44,8 +42,8 @@ StallOutcome run_with_stalls(const CoreConfig& cfg, const std::vector<double>& s
   std::vector<MonoTime> stall_at;
   std::uniform_real_distribution<double> phase(0.0, 0.3);
   for (std::size_t k = 0; k < stalls_s.size(); ++k) {
-    stall_at.push_back(d.front().rx + seconds_to_nanos(cfg.playout_latency_s + 1.0 +
-                                                       0.6 * static_cast<double>(k) + phase(rng)));
+    stall_at.push_back(d.front().rx +
+                       seconds_to_nanos(cfg.playout_latency_s + 1.0 + 0.6 * static_cast<double>(k) + phase(rng)));
   }
 
   StallOutcome out;
@@ -93,8 +91,7 @@ StallOutcome run_with_stalls(const CoreConfig& cfg, const std::vector<double>& s
       if (takeup) continue;
       excursion_mm = std::max(excursion_mm, err_mm);
       out.worst_excursion_mm = std::max(out.worst_excursion_mm, err_mm);
-      out.worst_over_allowance_mm =
-          std::max(out.worst_over_allowance_mm, excursion_mm - allowance_mm);
+      out.worst_over_allowance_mm = std::max(out.worst_over_allowance_mm, excursion_mm - allowance_mm);
     } else if (!takeup) {
       out.worst_settled_steps = std::max(out.worst_settled_steps, err_mm / step_mm);
     }
@@ -107,9 +104,8 @@ StallOutcome run_with_stalls(const CoreConfig& cfg, const std::vector<double>& s
       "stall explains), "
       "settled %.2f steps, state %s\n",
       static_cast<unsigned long long>(seed), static_cast<unsigned long long>(out.lost),
-      static_cast<unsigned long long>(out.executed), sps.size(), out.worst_excursion_mm,
-      out.worst_over_allowance_mm, out.worst_settled_steps,
-      std::string(to_string(out.state)).c_str());
+      static_cast<unsigned long long>(out.executed), sps.size(), out.worst_excursion_mm, out.worst_over_allowance_mm,
+      out.worst_settled_steps, std::string(to_string(out.state)).c_str());
   out.setpoints = sps.size();
   return out;
 }

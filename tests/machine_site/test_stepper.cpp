@@ -77,8 +77,8 @@ TEST(DriveConfig, ErrorsNameFileAndKey) {
             std::string::npos);
   EXPECT_EQ(error_of(replace(kGood, "friction_n = 30.0", "friction_n = 30.0\nfriction = 3")),
             "test.toml: axis.x.friction: unknown key");
-  EXPECT_EQ(error_of(replace(kGood, "physics_rate_hz = 50000", "physics_rate_hz = 2000")).find(
-                "test.toml: drive.physics_rate_hz: too low"),
+  EXPECT_EQ(error_of(replace(kGood, "physics_rate_hz = 50000", "physics_rate_hz = 2000"))
+                .find("test.toml: drive.physics_rate_hz: too low"),
             0u);
   EXPECT_EQ(error_of(replace(kGood, "screw_efficiency = 0.35\n[axis.y]", "screw_efficiency = 1.5\n[axis.y]")),
             "test.toml: axis.x.screw_efficiency: must be in (0, 1]");
@@ -106,7 +106,8 @@ AxisRun ramp(const StepperAxisParams& p, double speed_mm_s, double accel_mm_s2, 
   const double total = 2 * t_acc + cruise_s + 0.5;
   while (t < total) {
     const double tn = t + dt_servo;
-    const double a = tn < t_acc ? accel_mm_s2 : (tn < t_acc + cruise_s ? 0.0 : (tn < 2 * t_acc + cruise_s ? -accel_mm_s2 : 0.0));
+    const double a =
+        tn < t_acc ? accel_mm_s2 : (tn < t_acc + cruise_s ? 0.0 : (tn < 2 * t_acc + cruise_s ? -accel_mm_s2 : 0.0));
     v = std::max(0.0, v + a * dt_servo);
     x += v * dt_servo;
     ax.command(t, x, tn);
@@ -166,7 +167,7 @@ TEST(StepperSim, BacklashDelaysTheTableOnReversal) {
   EXPECT_NEAR(ax.table_mm(), 2.0 - 0.0625, 3e-3);
   move_to(1.95, 0.2);  // back by less than the gap: the table stays
   EXPECT_NEAR(ax.table_mm(), 2.0 - 0.0625, 3e-3);
-  move_to(1.5, 1.0);   // through the gap: the table now trails by half a gap on the other side
+  move_to(1.5, 1.0);  // through the gap: the table now trails by half a gap on the other side
   EXPECT_NEAR(ax.table_mm(), 1.5 + 0.0625, 3e-3);
   EXPECT_EQ(ax.steps_lost(), 0u);
 }

@@ -29,8 +29,8 @@ std::vector<Setpoint> from_virtual_tool(const MachineProfile& p, const MachinePo
       for (int i = 0; i < 3; ++i) {
         const auto u = static_cast<std::size_t>(i);
         const double span = p.axis[u].max_mm - p.axis[u].min_mm;
-        hand[i] = std::clamp(hand[i] + step(rng) * 0.05 * span, p.axis[u].min_mm - 0.1 * span,
-                             p.axis[u].max_mm + 0.1 * span);
+        hand[i] =
+            std::clamp(hand[i] + step(rng) * 0.05 * span, p.axis[u].min_mm - 0.1 * span, p.axis[u].max_mm + 0.1 * span);
       }
       if (model.step(MachinePoint(hand), t, vt) != Status::ok) ADD_FAILURE() << "model refused a step";
     }
@@ -86,8 +86,12 @@ void check(const MachineProfile& p, std::uint64_t seed) {
               worst);
 }
 
-TEST(WithVirtualToolModel, SherlineAcceptsAndFollows) { check(sherline(), 11); }
-TEST(WithVirtualToolModel, RouterAcceptsAndFollows) { check(router(), 12); }
+TEST(WithVirtualToolModel, SherlineAcceptsAndFollows) {
+  check(sherline(), 11);
+}
+TEST(WithVirtualToolModel, RouterAcceptsAndFollows) {
+  check(router(), 12);
+}
 
 }  // namespace
 }  // namespace telemill::machine_site::test

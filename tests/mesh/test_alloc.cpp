@@ -21,9 +21,8 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
   for (auto& b : part.bodies) {
     for (auto& v : b.vertices) v += base;
   }
-  for (const ToolShape tool :
-       {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
-        ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
+  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
+                               ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
     const auto s = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), "v corner");
     const VirtualToolModel model(prof, s, ContactModel::sliding);
     VirtualTool vt;
@@ -33,8 +32,7 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
     int contacts = 0;
     const std::uint64_t before = telemill::test::thread_allocations();
     for (int k = 0; k < 600; ++k) {
-      const MachinePoint target(
-          Eigen::Vector3d(base + Eigen::Vector3d(6 * u(rng), 6 * u(rng), 2 + 3 * u(rng))));
+      const MachinePoint target(Eigen::Vector3d(base + Eigen::Vector3d(6 * u(rng), 6 * u(rng), 2 + 3 * u(rng))));
       ASSERT_EQ(model.step(target, prof.update_period_s(), vt), Status::ok);
       contacts += vt.has(kCollision);
       MachinePoint out;

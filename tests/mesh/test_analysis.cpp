@@ -43,9 +43,7 @@ class Wander {
   }
 
  private:
-  Eigen::Vector3d pick() {
-    return lo_ + Eigen::Vector3d(u_(rng_), u_(rng_), u_(rng_)).cwiseProduct(hi_ - lo_);
-  }
+  Eigen::Vector3d pick() { return lo_ + Eigen::Vector3d(u_(rng_), u_(rng_), u_(rng_)).cwiseProduct(hi_ - lo_); }
   std::mt19937 rng_;
   std::uniform_real_distribution<double> u_{0.0, 1.0};
   Eigen::Vector3d lo_, hi_, p_, goal_;
@@ -110,14 +108,15 @@ double sphere_clearance(const AnalyticSceneInfo& s, const Eigen::Vector3d& p) {
   }
   const Eigen::Vector2d d(c.x() - p.x(), c.y() - p.y());
   const double dn = d.norm();
-  const Eigen::Vector2d q = dn > r ? Eigen::Vector2d(Eigen::Vector2d(p.x(), p.y()) + d * (r / dn)) : Eigen::Vector2d(c.x(), c.y());
+  const Eigen::Vector2d q =
+      dn > r ? Eigen::Vector2d(Eigen::Vector2d(p.x(), p.y()) + d * (r / dn)) : Eigen::Vector2d(c.x(), c.y());
   const double zq = std::clamp(c.z(), p.z(), p.z() + kLongTool_mm);
   return (c - Eigen::Vector3d(q.x(), q.y(), zq)).norm() - s.sphere_radius_mm;
 }
 
 struct Agreement {
   int contacts{0};
-  double worst_excess_mm{0.0};      // how much farther from the target the mesh leaves the tool
+  double worst_excess_mm{0.0};       // how much farther from the target the mesh leaves the tool
   double worst_penetration_mm{0.0};  // into the true (analytic) obstacle
   double median_offset_mm{0.0};      // between the two answers
   double p95_excess_mm{0.0};
@@ -145,8 +144,10 @@ Agreement compare(const MachineProfile& prof, const Stencil& analytic, const Ste
     g.worst_excess_mm = std::max(g.worst_excess_mm, excess);
     excesses.push_back(excess);
     if (excess > 0.01 && std::getenv("MESH_DEBUG")) {
-      std::printf("MeshStencil from(%.17g, %.17g, %.17g), c1(%.17g, %.17g, %.17g); analytic %.17g %.17g %.17g mesh %.17g %.17g %.17g\n",
-                  path[k].x(), path[k].y(), path[k].z(), c1.x(), c1.y(), c1.z(), a.x(), a.y(), a.z(), m.x(), m.y(), m.z());
+      std::printf(
+          "MeshStencil from(%.17g, %.17g, %.17g), c1(%.17g, %.17g, %.17g); analytic %.17g %.17g %.17g mesh %.17g %.17g "
+          "%.17g\n",
+          path[k].x(), path[k].y(), path[k].z(), c1.x(), c1.y(), c1.z(), a.x(), a.y(), a.z(), m.x(), m.y(), m.z());
     }
     g.worst_penetration_mm = std::max(g.worst_penetration_mm, -true_clearance(m.v));
     offsets.push_back(distance(a, m));
@@ -182,8 +183,8 @@ TEST_P(BumpAgreement, MeshRemediationMatchesTheAnalyticOne) {
   const double chord = tmm::sphere_chordal_error(sphere, info.sphere_centre_M.v, R);
   ToolShape tool = info.tool;
   tool.length_mm = kLongTool_mm;
-  const auto mesh = std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{sphere}, tool, info.plane_z_mm,
-                                                       "mesh bump");
+  const auto mesh =
+      std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{sphere}, tool, info.plane_z_mm, "mesh bump");
   const VirtualToolModel a(prof, analytic, ContactModel::sliding);
   const VirtualToolModel m(prof, mesh, ContactModel::sliding);
   const Eigen::Vector3d c = info.sphere_centre_M.v;
@@ -213,10 +214,10 @@ TEST_P(BumpAgreement, MeshRemediationMatchesTheAnalyticOne) {
   } else {
     EXPECT_LE(g.worst_excess_mm, 0.6);
   }
-  std::printf("%s: chordal error %.3g mm; over %d contacts: worst excess distance %.3g mm, worst penetration of "
-              "the true sphere %.3g mm, median offset from the analytic answer %.3g mm, p95 excess %.3g mm\n",
-              GetParam(), chord, g.contacts, g.worst_excess_mm, g.worst_penetration_mm, g.median_offset_mm,
-              g.p95_excess_mm);
+  std::printf(
+      "%s: chordal error %.3g mm; over %d contacts: worst excess distance %.3g mm, worst penetration of "
+      "the true sphere %.3g mm, median offset from the analytic answer %.3g mm, p95 excess %.3g mm\n",
+      GetParam(), chord, g.contacts, g.worst_excess_mm, g.worst_penetration_mm, g.median_offset_mm, g.p95_excess_mm);
   // The full analysis step on the mesh keeps the limits and never penetrates.
   const Outcome om = run(m, start, w, steps);
   EXPECT_GT(om.collisions, 150);

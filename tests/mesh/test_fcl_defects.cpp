@@ -3,9 +3,8 @@
 // fails here and the workaround can be revisited. The mesh stencil itself
 // never calls FCL in the analysis loop; FCL is the independent baseline of
 // the benchmarks and the cross-check below.
-#include <gtest/gtest.h>
-
 #include <fcl/fcl.h>
+#include <gtest/gtest.h>
 
 #include <memory>
 #include <random>
@@ -20,7 +19,9 @@ namespace {
 
 using Model = fcl::BVHModel<fcl::OBBRSSd>;
 
-double surface(double x, double y) { return 0.3 * std::sin(x) * std::cos(y); }
+double surface(double x, double y) {
+  return 0.3 * std::sin(x) * std::cos(y);
+}
 
 std::shared_ptr<Model> fcl_model(const tmm::TriangleMesh& m) {
   auto model = std::make_shared<Model>();
@@ -34,7 +35,9 @@ std::shared_ptr<Model> fcl_model(const tmm::TriangleMesh& m) {
 }
 
 // A 20 x 20 x 4 box, top face at z = 0.
-tmm::TriangleMesh slab() { return tmm::box_mesh({-10, -10, -4}, {10, 10, 0}); }
+tmm::TriangleMesh slab() {
+  return tmm::box_mesh({-10, -10, -4}, {10, 10, 0});
+}
 
 // A finely faceted wavy top (3200 triangles on top), where FCL's depth
 // queries go wrong.
@@ -59,8 +62,10 @@ TEST(FclDefects, SphereNearestPointComesBackInTheSpheresFrame) {
   EXPECT_NEAR(d, 4.0, 1e-6);  // the distance itself is right
   // The world point on the sphere is (2, 3, 4); FCL reports its local (0, 0, -1).
   const fcl::Vector3d local(0, 0, -1), world(2, 3, 4);
-  const bool local_seen = (res.nearest_points[0] - local).norm() < 1e-6 || (res.nearest_points[1] - local).norm() < 1e-6;
-  const bool world_seen = (res.nearest_points[0] - world).norm() < 1e-6 || (res.nearest_points[1] - world).norm() < 1e-6;
+  const bool local_seen =
+      (res.nearest_points[0] - local).norm() < 1e-6 || (res.nearest_points[1] - local).norm() < 1e-6;
+  const bool world_seen =
+      (res.nearest_points[0] - world).norm() < 1e-6 || (res.nearest_points[1] - world).norm() < 1e-6;
   EXPECT_TRUE(local_seen);
   EXPECT_FALSE(world_seen);
 }

@@ -24,8 +24,8 @@ inline TestPart thin_wall() {
 // touch the walls when the tool reaches the floor.
 inline TestPart deep_pocket() {
   std::vector<TriangleMesh> b;
-  b.push_back(box_mesh({-12, -12, 0}, {12, 12, 2}));     // floor
-  b.push_back(box_mesh({-12, -12, 2}, {-2, 12, 14}));    // walls around the 4 x 4 opening
+  b.push_back(box_mesh({-12, -12, 0}, {12, 12, 2}));   // floor
+  b.push_back(box_mesh({-12, -12, 2}, {-2, 12, 14}));  // walls around the 4 x 4 opening
   b.push_back(box_mesh({2, -12, 2}, {12, 12, 14}));
   b.push_back(box_mesh({-2, -12, 2}, {2, -2, 14}));
   b.push_back(box_mesh({-2, 2, 2}, {2, 12, 14}));

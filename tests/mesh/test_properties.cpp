@@ -28,7 +28,8 @@ struct WalkStats {
 
 // A haptic point wandering through the part's region, dragging a virtual
 // tool that is speed-limited to max_step_mm per step before remediation.
-WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std::uint32_t seed, int steps, double max_step_mm) {
+WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std::uint32_t seed, int steps,
+                 double max_step_mm) {
   const tmm::MeshStencil s(part.bodies, tool, part.lo.z() - 1.0, part.name);
   const tmm::MeshStencil shrunk(s.bvh().triangles(), s.tool().eroded(kPenetrationMm), s.plane_z_mm() - kPenetrationMm,
                                 "shrunk");
@@ -58,7 +59,8 @@ WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std:
     const MachinePoint target(Eigen::Vector3d(vt.v + d));
     MachinePoint out;
     const Status st = s.nearest_free(vt, target, out);
-    EXPECT_EQ(st, Status::ok) << part.name << " step " << k << " from " << vt.v.transpose() << " collides " << s.collides(vt) << " shrunk " << shrunk.collides(vt);
+    EXPECT_EQ(st, Status::ok) << part.name << " step " << k << " from " << vt.v.transpose() << " collides "
+                              << s.collides(vt) << " shrunk " << shrunk.collides(vt);
     if (st != Status::ok) break;
     const bool straight_free = !s.sweep_collides(vt, target);
     if (straight_free) {
@@ -76,17 +78,25 @@ WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std:
   return run;
 }
 
-ToolShape ball() { return {ToolKind::ball, 1.5, 0.0, 30.0}; }
-ToolShape flat() { return {ToolKind::flat, 1.5, 0.0, 30.0}; }
-ToolShape bull() { return {ToolKind::bull_nose, 1.5, 0.5, 30.0}; }
+ToolShape ball() {
+  return {ToolKind::ball, 1.5, 0.0, 30.0};
+}
+ToolShape flat() {
+  return {ToolKind::flat, 1.5, 0.0, 30.0};
+}
+ToolShape bull() {
+  return {ToolKind::bull_nose, 1.5, 0.5, 30.0};
+}
 
 }  // namespace
 
 class Parts : public ::testing::TestWithParam<int> {};
 
 TEST_P(Parts, RandomTrajectoriesNeverPenetrate) {
-  const std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::v_corner(),
-                                         {"wavy 40k", {tmm::testing::wavy_block(100)}, {-20, -20, 3}, {20, 20, 14}}};
+  const std::vector<tmm::testing::TestPart> parts{
+      tmm::testing::thin_wall(),
+      tmm::testing::v_corner(),
+      {"wavy 40k", {tmm::testing::wavy_block(100)}, {-20, -20, 3}, {20, 20, 14}}};
   const auto& part = parts[static_cast<std::size_t>(GetParam())];
   for (const auto& tool : {ball(), flat(), bull()}) {
     const WalkStats r = wander(part, tool, 1234u + static_cast<std::uint32_t>(GetParam()), 3000, 0.05);

@@ -14,8 +14,12 @@ using telemill::ToolShape;
 namespace tmm = telemill::mesh;
 
 namespace {
-ToolShape ball(double r = 1.5, double len = 25.0) { return {ToolKind::ball, r, 0.0, len}; }
-ToolShape flat(double r = 1.5, double len = 25.0) { return {ToolKind::flat, r, 0.0, len}; }
+ToolShape ball(double r = 1.5, double len = 25.0) {
+  return {ToolKind::ball, r, 0.0, len};
+}
+ToolShape flat(double r = 1.5, double len = 25.0) {
+  return {ToolKind::flat, r, 0.0, len};
+}
 }  // namespace
 
 TEST(MeshStencil, BallOnBoxTopAndSides) {
@@ -76,7 +80,8 @@ TEST(MeshStencil, PlaneStopsTheTip) {
 TEST(MeshStencil, BadInputs) {
   tmm::MeshStencil s({tmm::box_mesh({-1, -1, 0}, {1, 1, 1})}, ball(), 0.0, "box");
   MachinePoint out(7, 7, 7);
-  EXPECT_EQ(s.nearest_free(MachinePoint(std::numeric_limits<double>::quiet_NaN(), 0, 5), MachinePoint(0, 0, 5), out), Status::non_finite_input);
+  EXPECT_EQ(s.nearest_free(MachinePoint(std::numeric_limits<double>::quiet_NaN(), 0, 5), MachinePoint(0, 0, 5), out),
+            Status::non_finite_input);
   EXPECT_EQ(s.nearest_free(MachinePoint(0, 0, 0.5), MachinePoint(0, 0, 5), out), Status::infeasible);
   EXPECT_EQ(out, MachinePoint(7, 7, 7));
   EXPECT_TRUE(s.collides(MachinePoint(0, std::numeric_limits<double>::infinity(), 5)));

@@ -23,7 +23,9 @@ std::string error_of(const std::string& bytes, bool validate = true) {
   return "";
 }
 
-tmm::TriangleMesh cube() { return tmm::box_mesh({0, 0, 0}, {10, 20, 5}); }
+tmm::TriangleMesh cube() {
+  return tmm::box_mesh({0, 0, 0}, {10, 20, 5});
+}
 
 }  // namespace
 

@@ -53,8 +53,8 @@ double EnergyProbe::spring_j(const Xyz& grip_H, const Xyz& tool_H) const {
   const Eigen::Vector3d anchor = vec(tool_H) + g.buoyancy_H.v / g.stiffness_n_per_mm;
   const double d_mm = (vec(grip_H) - anchor).norm();
   const double d_sat = g.force_limit_n / g.stiffness_n_per_mm;
-  const double u_nmm = d_mm <= d_sat ? 0.5 * g.stiffness_n_per_mm * d_mm * d_mm
-                                     : g.force_limit_n * (d_mm - 0.5 * d_sat);
+  const double u_nmm =
+      d_mm <= d_sat ? 0.5 * g.stiffness_n_per_mm * d_mm * d_mm : g.force_limit_n * (d_mm - 0.5 * d_sat);
   return u_nmm * 1e-3;  // N mm -> J
 }
 

@@ -13,8 +13,7 @@
 namespace telemill {
 namespace {
 
-std::unique_ptr<StationRun> make(const std::string& task, const std::string& machine,
-                                 const std::string& device) {
+std::unique_ptr<StationRun> make(const std::string& task, const std::string& machine, const std::string& device) {
   RunSpec spec;
   spec.task = task;
   spec.machine = machine;
@@ -32,8 +31,8 @@ TEST(NoAllocation, CountingWorks) {
 
 // Calls the loop bodies directly, the way the real-time threads do.
 TEST(NoAllocation, HapticAndAnalysisLoopBodies) {
-  for (const auto& [m, d] : {std::pair<std::string, std::string>{"sherline-2001", "suzuki-2001"},
-                             {"hobby-router", "phantom-desktop"}}) {
+  for (const auto& [m, d] :
+       {std::pair<std::string, std::string>{"sherline-2001", "suzuki-2001"}, {"hobby-router", "phantom-desktop"}}) {
     auto run = make("random", m, d);
     auto& clock = dynamic_cast<SimClock&>(run->app->clock());
     HapticLoop& h = run->app->haptic_loop();

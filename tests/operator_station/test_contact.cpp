@@ -38,8 +38,8 @@ ContactMetrics scan(const std::string& machine, const std::string& device, Conta
   double path = 0.0;
   bool have_prev = false;
   Xyz prev{};
-  run->app->scheduler().add("contact-probe", run->app->config().effective_analysis_rate_hz(),
-                            run->app->clock().now(), [&](MonoTime) {
+  run->app->scheduler().add("contact-probe", run->app->config().effective_analysis_rate_hz(), run->app->clock().now(),
+                            [&](MonoTime) {
                               const ToolSnapshot t = run->app->tool_snapshot();
                               const GripSnapshot g = run->app->grip_snapshot();
                               const double grip_z_M = g.p_H[2] / t.scale + t.offset_M[2];

@@ -34,8 +34,8 @@ std::string record(const std::string& name, std::uint64_t seed, const std::strin
 }
 
 TEST(Determinism, SameSeedSameBytes) {
-  for (const auto& [m, d] : {std::pair<std::string, std::string>{"sherline-2001", "suzuki-2001"},
-                             {"hobby-router", "phantom-desktop"}}) {
+  for (const auto& [m, d] :
+       {std::pair<std::string, std::string>{"sherline-2001", "suzuki-2001"}, {"hobby-router", "phantom-desktop"}}) {
     const std::string a = record(m + "_a", 42, m, d);
     const std::string b = record(m + "_b", 42, m, d);
     const std::string c = record(m + "_c", 43, m, d);

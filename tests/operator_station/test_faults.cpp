@@ -17,7 +17,11 @@ enum class Fault { nan, stale, timeout_status };
 class FaultyDevice final : public HapticDevice {
  public:
   FaultyDevice(const Clock& clock, std::unique_ptr<SimulatedOperatorDevice> inner, Fault f, double t_on, double t_off)
-      : HapticDevice(clock, inner->max_force_n(), inner->timing()), inner_(std::move(inner)), f_(f), on_(t_on), off_(t_off) {}
+      : HapticDevice(clock, inner->max_force_n(), inner->timing()),
+        inner_(std::move(inner)),
+        f_(f),
+        on_(t_on),
+        off_(t_off) {}
   std::string describe() const override { return "faulty " + inner_->describe(); }
 
  protected:
@@ -27,14 +31,11 @@ class FaultyDevice final : public HapticDevice {
     const double t = now.seconds();
     if (t >= on_ && t < off_) {
       switch (f_) {
-        case Fault::nan:
-          s.p_H = HapticPoint(std::nan(""), 0, 0);
-          break;
+        case Fault::nan: s.p_H = HapticPoint(std::nan(""), 0, 0); break;
         case Fault::stale:
           s = frozen_;  // the device keeps handing back its last sample
           break;
-        case Fault::timeout_status:
-          return Status::timeout;
+        case Fault::timeout_status: return Status::timeout;
       }
     } else {
       frozen_ = s;
@@ -57,7 +58,9 @@ class FaultyDevice final : public HapticDevice {
   DeviceSample frozen_{};
 };
 
-MachinePoint frozen_point(const ToolSnapshot& t) { return MachinePoint(vec(t.p_M)); }
+MachinePoint frozen_point(const ToolSnapshot& t) {
+  return MachinePoint(vec(t.p_M));
+}
 
 struct FaultRun {
   std::unique_ptr<StationRun> run;
@@ -98,8 +101,8 @@ TEST_P(DeviceFaults, ForceZeroToolHoldsUntilRearmed) {
   // Force zero from the first faulty read on (the fault stays latched after
   // the device recovers at t_off, until re-armed). A device that repeats an
   // old sample is caught once the sample is stale_after_s old.
-  const auto detect_steps = static_cast<std::size_t>(
-      GetParam() == Fault::stale ? fr->run->spec.timing.stale_after_s * 1000.0 + 1.0 : 1.0);
+  const auto detect_steps =
+      static_cast<std::size_t>(GetParam() == Fault::stale ? fr->run->spec.timing.stale_after_s * 1000.0 + 1.0 : 1.0);
   for (std::size_t i = n_before + detect_steps; i < fr->dev->forces_.size(); ++i) {
     ASSERT_EQ(fr->dev->forces_[i], 0.0) << "haptic step " << i - n_before << " after the fault";
   }

@@ -35,7 +35,8 @@ TEST(Recorder, EveryLoopSampleWithUnitsInTheHeader) {
   EXPECT_EQ(a.rows(), 151u);
   EXPECT_EQ(h.rows(), run->app->haptic_loop().stats().steps);
   EXPECT_EQ(run->app->recorder()->drops(), 0u);
-  for (const char* c : {"t_s", "p_H_x_mm", "tool_M_z_mm", "f_H_z_n", "wake_late_s", "body_s"}) EXPECT_TRUE(h.has(c)) << c;
+  for (const char* c : {"t_s", "p_H_x_mm", "tool_M_z_mm", "f_H_z_n", "wake_late_s", "body_s"})
+    EXPECT_TRUE(h.has(c)) << c;
   for (const char* c : {"target_M_x_mm", "flags", "session", "sequence", "machine_M_x_mm"}) EXPECT_TRUE(a.has(c)) << c;
   // Consecutive haptic samples are one period apart: nothing lost.
   const auto& t = h.col("t_s");

@@ -7,10 +7,10 @@
 #include <thread>
 
 #include "run_setup.hpp"
+#include "telemill/core/spsc_ring.hpp"
 #include "telemill/operator_station/histogram.hpp"
 #include "telemill/operator_station/lockstep.hpp"
 #include "telemill/operator_station/seqlock.hpp"
-#include "telemill/core/spsc_ring.hpp"
 
 namespace telemill {
 namespace {
@@ -75,7 +75,7 @@ TEST(SpscRing, FullRingRefusesAndCapacityRoundsUp) {
 }
 
 TEST(DurationHistogram, QuantilesWithinOneBin) {
-  DurationHistogram h(1000, 100);  // 1 µs bins to 100 µs
+  DurationHistogram h(1000, 100);                 // 1 µs bins to 100 µs
   for (int i = 1; i <= 1000; ++i) h.add(i * 50);  // 50 ns .. 50 µs uniformly
   EXPECT_EQ(h.count(), 1000u);
   EXPECT_EQ(h.max_ns(), 50000);

@@ -38,11 +38,9 @@ TEST(ReplayParser, AcceptsColumnsInAnyOrderWithExtras) {
 TEST(ReplayParser, BadFilesNameFileAndLine) {
   const std::string head = "t_s,p_H_x_mm,p_H_y_mm,p_H_z_mm\n";
   EXPECT_EQ(parse_error(""), "traj.csv:1: empty file: no header row");
-  EXPECT_NE(parse_error("t_s,x,y,z\n0,1,2,3\n").find("traj.csv:1: header has no column 'p_H_x_mm'"),
-            std::string::npos);
+  EXPECT_NE(parse_error("t_s,x,y,z\n0,1,2,3\n").find("traj.csv:1: header has no column 'p_H_x_mm'"), std::string::npos);
   EXPECT_NE(parse_error(head + "0,1,2,3\n0.1,1,2\n").find("traj.csv:3: expected 4 fields"), std::string::npos);
-  EXPECT_NE(parse_error(head + "0,1,2,3\n0.1,1,abc,3\n").find("traj.csv:3: column p_H_y_mm: 'abc'"),
-            std::string::npos);
+  EXPECT_NE(parse_error(head + "0,1,2,3\n0.1,1,abc,3\n").find("traj.csv:3: column p_H_y_mm: 'abc'"), std::string::npos);
   EXPECT_NE(parse_error(head + "0,1,2,3\n0.1,nan,2,3\n").find("traj.csv:3: column p_H_x_mm"), std::string::npos);
   EXPECT_NE(parse_error(head + "0,1,2,3\n0.1,1e999,2,3\n").find("traj.csv:3"), std::string::npos);
   EXPECT_NE(parse_error(head + "0,1,2,3\n0.2,1,2,3\n0.2,1,2,3\n").find("traj.csv:4: time 0.2"), std::string::npos);

@@ -12,14 +12,15 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Eigen::Vector2d xy(const Eigen::Vector3d& p) { return {p.x(), p.y()}; }
+Eigen::Vector2d xy(const Eigen::Vector3d& p) {
+  return {p.x(), p.y()};
+}
 
 // Nearest point of the 2-D footprint of a core (a point, a disk or a
 // rectangle) to q.
 Eigen::Vector2d footprint_closest(const ConvexCore& c, const Eigen::Vector2d& q) {
   switch (c.kind) {
-    case ConvexCore::Kind::half_line_down:
-      return xy(c.apex);
+    case ConvexCore::Kind::half_line_down: return xy(c.apex);
     case ConvexCore::Kind::cylinder_down:
     case ConvexCore::Kind::disk: {
       const Eigen::Vector2d d = q - xy(c.apex);
@@ -29,8 +30,7 @@ Eigen::Vector2d footprint_closest(const ConvexCore& c, const Eigen::Vector2d& q)
     }
     case ConvexCore::Kind::box_down:
       return {std::clamp(q.x(), c.box_min.x(), c.box_max.x()), std::clamp(q.y(), c.box_min.y(), c.box_max.y())};
-    case ConvexCore::Kind::none:
-      break;
+    case ConvexCore::Kind::none: break;
   }
   return q;
 }
@@ -39,8 +39,7 @@ Eigen::Vector2d footprint_closest(const ConvexCore& c, const Eigen::Vector2d& q)
 // boundary pushed `extra` further out, with the outward direction.
 Eigen::Vector2d footprint_push_out(const ConvexCore& c, const Eigen::Vector2d& q, double extra) {
   switch (c.kind) {
-    case ConvexCore::Kind::half_line_down:
-      return xy(c.apex) + Eigen::Vector2d(extra, 0.0);
+    case ConvexCore::Kind::half_line_down: return xy(c.apex) + Eigen::Vector2d(extra, 0.0);
     case ConvexCore::Kind::cylinder_down:
     case ConvexCore::Kind::disk: {
       Eigen::Vector2d d = q - xy(c.apex);
@@ -59,8 +58,7 @@ Eigen::Vector2d footprint_push_out(const ConvexCore& c, const Eigen::Vector2d& q
       if (m == dym) return {q.x(), c.box_min.y() - extra};
       return {q.x(), c.box_max.y() + extra};
     }
-    case ConvexCore::Kind::none:
-      break;
+    case ConvexCore::Kind::none: break;
   }
   return q;
 }
@@ -197,8 +195,7 @@ AnalyticStencil::AnalyticStencil(const AnalyticSceneInfo& info, FlatBumpModel fl
         core_.rho_mm = R + r;
         break;
       case ToolKind::flat:
-        core_.kind =
-            flat_model == FlatBumpModel::exact ? ConvexCore::Kind::cylinder_down : ConvexCore::Kind::disk;
+        core_.kind = flat_model == FlatBumpModel::exact ? ConvexCore::Kind::cylinder_down : ConvexCore::Kind::disk;
         core_.apex = c;
         core_.core_radius_mm = r;
         core_.rho_mm = R;
@@ -355,10 +352,13 @@ std::string AnalyticStencil::describe() const {
        << info_.sphere_centre_M.y() << ", " << info_.sphere_centre_M.z() << ")";
   }
   if (info_.has_wall) {
-    os << ", wall [" << info_.wall_min_M.x() << ", " << info_.wall_max_M.x() << "] x [" << info_.wall_min_M.y()
-       << ", " << info_.wall_max_M.y() << "] x [" << info_.wall_min_M.z() << ", " << info_.wall_max_M.z() << "]";
+    os << ", wall [" << info_.wall_min_M.x() << ", " << info_.wall_max_M.x() << "] x [" << info_.wall_min_M.y() << ", "
+       << info_.wall_max_M.y() << "] x [" << info_.wall_min_M.z() << ", " << info_.wall_max_M.z() << "]";
   }
-  os << ", " << (info_.tool.kind == ToolKind::ball ? "ball" : info_.tool.kind == ToolKind::flat ? "flat" : "bull-nose")
+  os << ", "
+     << (info_.tool.kind == ToolKind::ball   ? "ball"
+         : info_.tool.kind == ToolKind::flat ? "flat"
+                                             : "bull-nose")
      << " end mill r=" << info_.tool.radius_mm << " mm";
   if (flat_model_ == FlatBumpModel::thesis_approx) os << " (thesis approximation)";
   return os.str();

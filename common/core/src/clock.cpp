@@ -1,7 +1,8 @@
 #include "telemill/core/clock.hpp"
 
-#include <cerrno>
 #include <time.h>
+
+#include <cerrno>
 
 namespace telemill {
 

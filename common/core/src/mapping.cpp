@@ -9,8 +9,7 @@ namespace telemill {
 HapticMachineMap::HapticMachineMap(double scale, MachineVec clutch_offset_M)
     : scale_(scale), offset_M_(clutch_offset_M) {
   if (!std::isfinite(scale) || scale <= 0.0) {
-    throw std::invalid_argument("haptic-to-machine scale must be finite and > 0, got " +
-                                std::to_string(scale));
+    throw std::invalid_argument("haptic-to-machine scale must be finite and > 0, got " + std::to_string(scale));
   }
   if (!clutch_offset_M.all_finite()) {
     throw std::invalid_argument("clutch offset must be finite");

@@ -7,14 +7,14 @@
 
 #include "telemill/core/profile.hpp"
 
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <initializer_list>
 #include <sstream>
 #include <string_view>
-
-#include <toml++/toml.h>
 
 namespace telemill {
 
@@ -84,8 +84,7 @@ class Reader {
     return v;
   }
 
-  std::string string(const toml::table& parent, std::string_view prefix, std::string_view key,
-                     bool required) const {
+  std::string string(const toml::table& parent, std::string_view prefix, std::string_view key, bool required) const {
     const toml::node* n = parent.get(key);
     if (n == nullptr) {
       if (required) fail(join(prefix, key), "missing (a string is required)");
@@ -118,8 +117,8 @@ toml::table parse_or_throw(std::string_view text, const std::string& source) {
     return toml::parse(text, std::string_view(source));
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
-    throw ProfileError(source + ": (syntax, line " + std::to_string(b.line) + " column " +
-                       std::to_string(b.column) + "): " + std::string(e.description()));
+    throw ProfileError(source + ": (syntax, line " + std::to_string(b.line) + " column " + std::to_string(b.column) +
+                       "): " + std::string(e.description()));
   }
 }
 
@@ -141,8 +140,7 @@ AxisProfile read_axis(const Reader& r, const toml::table& axes, std::string_view
   const std::string prefix = "axis." + std::string(name);
   const toml::table& t = r.table(axes, "axis", name);
   r.only_keys(t, prefix,
-              {"min_mm", "max_mm", "travel_mm", "max_speed_mm_s", "max_accel_mm_s2", "steps_per_mm",
-               "backlash_mm"});
+              {"min_mm", "max_mm", "travel_mm", "max_speed_mm_s", "max_accel_mm_s2", "steps_per_mm", "backlash_mm"});
   AxisProfile a;
   a.min_mm = r.number(t, prefix, "min_mm");
   a.max_mm = r.number(t, prefix, "max_mm");
@@ -179,8 +177,7 @@ std::string read_file(const std::filesystem::path& file) {
 
 std::filesystem::path named_file(const std::string& kind, const std::string& name) {
   // A name is a file stem, never a path: "../x" must not reach outside config/.
-  const bool ok = !name.empty() && name.find_first_of("/\\") == std::string::npos && name != "." &&
-                  name != "..";
+  const bool ok = !name.empty() && name.find_first_of("/\\") == std::string::npos && name != "." && name != "..";
   if (!ok) throw ProfileError(kind + " profile name '" + name + "': not a plain name");
   return config_dir() / kind / (name + ".toml");
 }
@@ -217,8 +214,8 @@ DeviceProfile parse_device_profile(std::string_view toml_text, const std::string
   const toml::table root = parse_or_throw(toml_text, source_name);
   const Reader r(root, source_name);
   r.only_keys(root, "",
-              {"name", "description", "max_force_n", "max_stiffness_n_per_m", "max_damping_n_s_per_m",
-               "workspace_mm", "grip_weight_n"});
+              {"name", "description", "max_force_n", "max_stiffness_n_per_m", "max_damping_n_s_per_m", "workspace_mm",
+               "grip_weight_n"});
   DeviceProfile d;
   d.name = r.string(root, "", "name", true);
   require(r, !d.name.empty(), "name", "must not be empty");

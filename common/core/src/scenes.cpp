@@ -26,7 +26,9 @@ constexpr double kWallToolRadius_mm = 0.1;
 
 }  // namespace
 
-std::vector<std::string> analytic_scene_names() { return {"plane", "bump-ball", "bump-flat", "thin-wall"}; }
+std::vector<std::string> analytic_scene_names() {
+  return {"plane", "bump-ball", "bump-flat", "thin-wall"};
+}
 
 AnalyticSceneInfo analytic_scene_info(const std::string& name, const MachineProfile& profile) {
   const Eigen::Vector3d lo = profile.envelope_min_M().v;
@@ -52,8 +54,8 @@ AnalyticSceneInfo analytic_scene_info(const std::string& name, const MachineProf
     s.tool.radius_mm = kWallToolRadius_mm;
     s.has_wall = true;
     const double top = s.plane_z_mm + kWallHeightFraction * (hi.z() - s.plane_z_mm);
-    s.wall_min_M = MachinePoint(mid.x() - 0.5 * kWallThickness_mm, lo.y() + kWallMarginFraction * size.y(),
-                                s.plane_z_mm);
+    s.wall_min_M =
+        MachinePoint(mid.x() - 0.5 * kWallThickness_mm, lo.y() + kWallMarginFraction * size.y(), s.plane_z_mm);
     s.wall_max_M = MachinePoint(mid.x() + 0.5 * kWallThickness_mm, hi.y() - kWallMarginFraction * size.y(), top);
     return s;
   }

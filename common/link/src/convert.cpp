@@ -9,8 +9,12 @@ namespace {
 constexpr std::uint8_t kMachineStateMax = static_cast<std::uint8_t>(MachineState::estop);
 constexpr std::uint8_t kCommandTypeMax = static_cast<std::uint8_t>(CommandType::estop);
 
-bool finite(double v) { return std::isfinite(v); }
-bool finite(const telemill_idl::Vec3Mm& v) { return finite(v.x()) && finite(v.y()) && finite(v.z()); }
+bool finite(double v) {
+  return std::isfinite(v);
+}
+bool finite(const telemill_idl::Vec3Mm& v) {
+  return finite(v.x()) && finite(v.y()) && finite(v.z());
+}
 
 telemill_idl::Vec3Mm wire_point(const MachinePoint& p) {
   telemill_idl::Vec3Mm v;
@@ -19,10 +23,16 @@ telemill_idl::Vec3Mm wire_point(const MachinePoint& p) {
   v.z(p.z());
   return v;
 }
-MachinePoint core_point(const telemill_idl::Vec3Mm& v) { return MachinePoint(v.x(), v.y(), v.z()); }
+MachinePoint core_point(const telemill_idl::Vec3Mm& v) {
+  return MachinePoint(v.x(), v.y(), v.z());
+}
 
-bool valid_state(std::uint8_t s) { return s <= kMachineStateMax; }
-bool valid_reason(std::uint8_t r) { return r < kReasonCount; }
+bool valid_state(std::uint8_t s) {
+  return s <= kMachineStateMax;
+}
+bool valid_reason(std::uint8_t r) {
+  return r < kReasonCount;
+}
 
 }  // namespace
 
@@ -117,8 +127,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
   c.inbox_overflow(st.counters.inbox_overflow);
 }
 
-WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t expected_machine_id,
-                    MachineStatus& out) {
+WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t expected_machine_id, MachineStatus& out) {
   if (in.machine_id() != expected_machine_id) return WireError::wrong_machine;
   if (!valid_state(in.state()) || !valid_reason(in.reason())) return WireError::bad_enum;
   if (!finite(in.table_p_M()) || !finite(in.motor_p_M()) || !finite(in.playout_latency_s()) ||

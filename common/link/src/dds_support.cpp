@@ -1,15 +1,15 @@
 #include "dds_support.hpp"
 
-#include <cstdlib>
-#include <random>
-#include <set>
-#include <stdexcept>
-
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <random>
+#include <set>
+#include <stdexcept>
 
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
@@ -26,14 +26,18 @@
 // inside the uninstrumented library). Every process that deletes a DDS reader
 // hits it, so the check is off for any binary linking this library; every
 // other ASan check stays on, and ASAN_OPTIONS still override this default.
-extern "C" const char* __asan_default_options() { return "new_delete_type_mismatch=0"; }
+extern "C" const char* __asan_default_options() {
+  return "new_delete_type_mismatch=0";
+}
 #endif
 
 namespace telemill::link::detail {
 
 using eprosima::fastrtps::types::ReturnCode_t;
 
-std::string partition_name(std::uint32_t machine_id) { return "telemill/m" + std::to_string(machine_id); }
+std::string partition_name(std::uint32_t machine_id) {
+  return "telemill/m" + std::to_string(machine_id);
+}
 
 std::int64_t steady_ns() noexcept {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
@@ -152,9 +156,8 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
   }
 
   participant_log_ = std::make_unique<ParticipantLog>(name);
-  participant_ = ParticipantPtr(
-      factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos, participant_log_.get(),
-                                  dds::StatusMask::none()));
+  participant_ = ParticipantPtr(factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos,
+                                                            participant_log_.get(), dds::StatusMask::none()));
   if (!participant_) fail("cannot create the DDS participant on domain " + std::to_string(o.domain_id));
 
   // One partition per machine id: endpoints of other machines on the same
@@ -169,7 +172,9 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
   if (!subscriber_) fail("cannot create the subscriber");
 }
 
-DomainSession::~DomainSession() { stop_impairment(); }
+DomainSession::~DomainSession() {
+  stop_impairment();
+}
 
 void DomainSession::stop_impairment() noexcept {
   if (impairment_) impairment_->stop();
@@ -235,7 +240,9 @@ PeerMonitor::PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds peri
       counters_(counters),
       report_(std::move(report)) {}
 
-PeerMonitor::~PeerMonitor() { stop(); }
+PeerMonitor::~PeerMonitor() {
+  stop();
+}
 
 void PeerMonitor::start() {
   thread_ = std::thread([this] { run(); });

@@ -1,30 +1,29 @@
 #include "telemill/link/impaired_transport.hpp"
 
+#include <fastdds/rtps/network/SenderResource.h>
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <sys/prctl.h>
 
 #include <chrono>
-
-#include <fastdds/rtps/network/SenderResource.h>
-#include <spdlog/spdlog.h>
 
 namespace telemill::link {
 
 namespace {
 std::int64_t steady_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 }  // namespace
 
-LinkImpairment::LinkImpairment(const ImpairmentConfig& cfg)
-    : cfg_(cfg), model_(cfg, MonoTime{steady_ns()}) {
+LinkImpairment::LinkImpairment(const ImpairmentConfig& cfg) : cfg_(cfg), model_(cfg, MonoTime{steady_ns()}) {
   worker_ = std::thread([this] { run(); });
 }
 
-LinkImpairment::~LinkImpairment() { stop(); }
+LinkImpairment::~LinkImpairment() {
+  stop();
+}
 
 void LinkImpairment::stop() {
   {
@@ -111,8 +110,9 @@ void LinkImpairment::run() {
     sched_param sp{};
     sp.sched_priority = 1;
     if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) {
-      spdlog::info("link impairment: no real-time priority for the delivery worker; "
-                   "injected delays may run late on a busy host");
+      spdlog::info(
+          "link impairment: no real-time priority for the delivery worker; "
+          "injected delays may run late on a busy host");
     }
   }
   std::unique_lock<std::mutex> lk(mu_);
@@ -154,8 +154,8 @@ bool ImpairedTransport::send(eprosima::fastrtps::rtps::SenderResource* low_sende
                              const std::chrono::steady_clock::time_point& timeout) {
   // Impairment is applied on receipt (each process impairs what reaches it),
   // so sending passes straight through.
-  return low_sender_resource->send(send_buffer, send_buffer_size, destination_locators_begin,
-                                   destination_locators_end, timeout);
+  return low_sender_resource->send(send_buffer, send_buffer_size, destination_locators_begin, destination_locators_end,
+                                   timeout);
 }
 
 void ImpairedTransport::receive(eprosima::fastdds::rtps::TransportReceiverInterface* next_receiver,
@@ -163,8 +163,7 @@ void ImpairedTransport::receive(eprosima::fastdds::rtps::TransportReceiverInterf
                                 std::uint32_t receive_buffer_size,
                                 const eprosima::fastrtps::rtps::Locator_t& local_locator,
                                 const eprosima::fastrtps::rtps::Locator_t& remote_locator) {
-  descriptor_.impairment->on_receive(next_receiver, receive_buffer, receive_buffer_size, local_locator,
-                                     remote_locator);
+  descriptor_.impairment->on_receive(next_receiver, receive_buffer, receive_buffer_size, local_locator, remote_locator);
 }
 
 }  // namespace telemill::link

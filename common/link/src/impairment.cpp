@@ -25,7 +25,9 @@ std::uint64_t splitmix64(std::uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+std::uint64_t rotl(std::uint64_t x, int k) {
+  return (x << k) | (x >> (64 - k));
+}
 
 constexpr double kParetoShape = 1.5;
 
@@ -67,8 +69,7 @@ JitterDistribution parse_jitter_distribution(std::string_view t) {
 BurstModel parse_burst_model(std::string_view t) {
   if (t == "fixed") return BurstModel::fixed;
   if (t == "gilbert") return BurstModel::gilbert;
-  throw std::invalid_argument("link impairment: burst_model = '" + std::string(t) +
-                              "': expected fixed or gilbert");
+  throw std::invalid_argument("link impairment: burst_model = '" + std::string(t) + "': expected fixed or gilbert");
 }
 
 JitterOrder parse_jitter_order(std::string_view t) {
@@ -93,21 +94,36 @@ ImpairmentConfig parse_impairment_spec(std::string_view spec) {
     const std::string_view key = item.substr(0, eq);
     const std::string_view val = item.substr(eq + 1);
     const std::string k(key);
-    if (key == "delay") c.delay = parse_duration(val, k);
-    else if (key == "jitter") c.jitter = parse_duration(val, k);
-    else if (key == "jitter_max") c.jitter_max = parse_duration(val, k);
-    else if (key == "dist") c.jitter_dist = parse_jitter_distribution(val);
-    else if (key == "order") c.order = parse_jitter_order(val);
-    else if (key == "loss") c.loss = parse_probability(val, k);
-    else if (key == "burst") c.burst_len = parse_number(val, k, 1.0, 1e6);
-    else if (key == "burst_model") c.burst_model = parse_burst_model(val);
-    else if (key == "reorder") c.reorder = parse_probability(val, k);
-    else if (key == "reorder_delay") c.reorder_delay = parse_duration(val, k);
-    else if (key == "stall_after") c.stall_after = parse_duration(val, k);
-    else if (key == "stall_for") c.stall_for = parse_duration(val, k);
-    else if (key == "seed") c.seed = static_cast<std::uint64_t>(parse_number(val, k, 0.0, 9.007199254740992e15));
-    else if (key == "queue") c.max_queued_packets = static_cast<std::uint32_t>(parse_number(val, k, 1.0, 1e8));
-    else if (key == "rt") c.realtime_worker = parse_number(val, k, 0.0, 1.0) != 0.0;
+    if (key == "delay")
+      c.delay = parse_duration(val, k);
+    else if (key == "jitter")
+      c.jitter = parse_duration(val, k);
+    else if (key == "jitter_max")
+      c.jitter_max = parse_duration(val, k);
+    else if (key == "dist")
+      c.jitter_dist = parse_jitter_distribution(val);
+    else if (key == "order")
+      c.order = parse_jitter_order(val);
+    else if (key == "loss")
+      c.loss = parse_probability(val, k);
+    else if (key == "burst")
+      c.burst_len = parse_number(val, k, 1.0, 1e6);
+    else if (key == "burst_model")
+      c.burst_model = parse_burst_model(val);
+    else if (key == "reorder")
+      c.reorder = parse_probability(val, k);
+    else if (key == "reorder_delay")
+      c.reorder_delay = parse_duration(val, k);
+    else if (key == "stall_after")
+      c.stall_after = parse_duration(val, k);
+    else if (key == "stall_for")
+      c.stall_for = parse_duration(val, k);
+    else if (key == "seed")
+      c.seed = static_cast<std::uint64_t>(parse_number(val, k, 0.0, 9.007199254740992e15));
+    else if (key == "queue")
+      c.max_queued_packets = static_cast<std::uint32_t>(parse_number(val, k, 1.0, 1e8));
+    else if (key == "rt")
+      c.realtime_worker = parse_number(val, k, 0.0, 1.0) != 0.0;
     else {
       throw std::invalid_argument("link impairment: unknown key '" + k +
                                   "' (known: delay, jitter, jitter_max, dist, order, loss, burst, "
@@ -133,8 +149,10 @@ std::string describe(const ImpairmentConfig& c) {
       s += c.burst_model == BurstModel::fixed ? ",burst_model=fixed" : ",burst_model=gilbert";
     }
   }
-  if (c.reorder > 0.0) s += ",reorder=" + std::to_string(c.reorder) + ",reorder_delay=" + format_duration(c.reorder_delay);
-  if (c.stall_for.count() > 0) s += ",stall_after=" + format_duration(c.stall_after) + ",stall_for=" + format_duration(c.stall_for);
+  if (c.reorder > 0.0)
+    s += ",reorder=" + std::to_string(c.reorder) + ",reorder_delay=" + format_duration(c.reorder_delay);
+  if (c.stall_for.count() > 0)
+    s += ",stall_after=" + format_duration(c.stall_after) + ",stall_for=" + format_duration(c.stall_for);
   s += ",seed=" + std::to_string(c.seed);
   return s;
 }
@@ -158,7 +176,9 @@ std::uint64_t Rng::next_u64() {
   return result;
 }
 
-double Rng::uniform01() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
+double Rng::uniform01() {
+  return static_cast<double>(next_u64() >> 11) * 0x1.0p-53;
+}
 
 double Rng::normal() {
   if (has_spare_) {
@@ -177,8 +197,7 @@ double Rng::normal() {
 
 // ---- ImpairmentModel ----
 
-ImpairmentModel::ImpairmentModel(const ImpairmentConfig& c, MonoTime start)
-    : cfg_(c), start_(start), rng_(c.seed) {
+ImpairmentModel::ImpairmentModel(const ImpairmentConfig& c, MonoTime start) : cfg_(c), start_(start), rng_(c.seed) {
   cfg_.validate();
   cap_ns_ = cfg_.jitter_max.count() > 0 ? cfg_.jitter_max.count() : 10 * cfg_.jitter.count();
   const double f = cfg_.loss;

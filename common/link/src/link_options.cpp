@@ -14,7 +14,9 @@ TransportKind parse_transport(std::string_view text) {
   throw std::invalid_argument("link: transport = '" + std::string(text) + "': expected udp or shm");
 }
 
-std::string_view to_string(TransportKind t) { return t == TransportKind::shm ? "shm" : "udp"; }
+std::string_view to_string(TransportKind t) {
+  return t == TransportKind::shm ? "shm" : "udp";
+}
 
 void LinkOptions::validate() const {
   // Fast DDS maps the domain id to UDP ports; beyond 232 they overflow.
@@ -31,7 +33,9 @@ void LinkOptions::validate() const {
   impairment.validate();
 }
 
-std::string default_qos_file() { return std::string(TELEMILL_QOS_DIR) + "/telemill_link.xml"; }
+std::string default_qos_file() {
+  return std::string(TELEMILL_QOS_DIR) + "/telemill_link.xml";
+}
 
 std::string resolve_qos_file(const LinkOptions& o) {
   if (!o.qos_file.empty()) return o.qos_file;

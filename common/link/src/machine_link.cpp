@@ -1,8 +1,8 @@
 #include "telemill/link/machine_link.hpp"
 
-#include <semaphore>
-
 #include <spdlog/spdlog.h>
+
+#include <semaphore>
 
 #include "dds_support.hpp"
 #include "telemill/link/convert.hpp"
@@ -109,18 +109,18 @@ struct MachineLink::Impl {
         session(o, "telemill-machine-m" + std::to_string(o.machine_id)) {
     topics.create(session, o, kMachineHeartbeatTopic, kStationHeartbeatTopic);
 
-    status_writer = session.make_writer(topics.status.get(), "telemill_status_writer", &status_watch,
-                                        WriterWatch::mask());
+    status_writer =
+        session.make_writer(topics.status.get(), "telemill_status_writer", &status_watch, WriterWatch::mask());
     ack_writer = session.make_writer(topics.ack.get(), "telemill_ack_writer", &ack_watch, WriterWatch::mask());
     hb_writer = session.make_writer(topics.own_hb.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
-    setpoint_reader = session.make_reader(topics.setpoint.get(), "telemill_setpoint_reader", &readers,
-                                          MachineReaders::mask());
-    command_reader = session.make_reader(topics.command.get(), "telemill_command_reader", &readers,
-                                         MachineReaders::mask());
+    setpoint_reader =
+        session.make_reader(topics.setpoint.get(), "telemill_setpoint_reader", &readers, MachineReaders::mask());
+    command_reader =
+        session.make_reader(topics.command.get(), "telemill_command_reader", &readers, MachineReaders::mask());
     readers.setpoint_reader = setpoint_reader.get();
     readers.command_reader = command_reader.get();
-    peer_hb_reader = session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor,
-                                         PeerMonitor::mask());
+    peer_hb_reader =
+        session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor, PeerMonitor::mask());
     monitor.attach(hb_writer.get());
     monitor.start();
     publisher = std::thread([this] { publish_loop(); });
@@ -195,18 +195,28 @@ void MachineLink::publish_ack(const CommandAck& ack) noexcept {
   impl_->wake.release();
 }
 
-bool MachineLink::peer_alive() const noexcept { return impl_->monitor.alive(); }
+bool MachineLink::peer_alive() const noexcept {
+  return impl_->monitor.alive();
+}
 
 bool MachineLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
   return detail::wait_for_peer(impl_->monitor, impl_->status_watch, impl_->ack_watch, timeout);
 }
 
-LinkStats MachineLink::stats() const noexcept { return impl_->counters.snapshot(impl_->topics.payloads_refused()); }
+LinkStats MachineLink::stats() const noexcept {
+  return impl_->counters.snapshot(impl_->topics.payloads_refused());
+}
 
-bool MachineLink::has_impairment_layer() const noexcept { return impl_->session.impairment() != nullptr; }
+bool MachineLink::has_impairment_layer() const noexcept {
+  return impl_->session.impairment() != nullptr;
+}
 
-void MachineLink::set_partitioned(bool on) noexcept { detail::set_partitioned(impl_->session, on); }
+void MachineLink::set_partitioned(bool on) noexcept {
+  detail::set_partitioned(impl_->session, on);
+}
 
-ImpairmentStats MachineLink::impairment_stats() const { return detail::impairment_stats(impl_->session); }
+ImpairmentStats MachineLink::impairment_stats() const {
+  return detail::impairment_stats(impl_->session);
+}
 
 }  // namespace telemill::link

@@ -45,16 +45,22 @@ std::chrono::nanoseconds parse_duration(std::string_view text, std::string_view 
   unit = trim(unit);
   if (v < 0.0) throw std::invalid_argument(quote(what, text) + ": a duration cannot be negative");
   double scale_ns = 0.0;
-  if (unit == "ns") scale_ns = 1.0;
-  else if (unit == "us" || unit == "\xC2\xB5s") scale_ns = 1e3;
-  else if (unit == "ms") scale_ns = 1e6;
-  else if (unit == "s") scale_ns = 1e9;
-  else if (unit == "min") scale_ns = 60e9;
-  else if (unit == "h") scale_ns = 3600e9;
-  else if (unit.empty() && v == 0.0) scale_ns = 1.0;
+  if (unit == "ns")
+    scale_ns = 1.0;
+  else if (unit == "us" || unit == "\xC2\xB5s")
+    scale_ns = 1e3;
+  else if (unit == "ms")
+    scale_ns = 1e6;
+  else if (unit == "s")
+    scale_ns = 1e9;
+  else if (unit == "min")
+    scale_ns = 60e9;
+  else if (unit == "h")
+    scale_ns = 3600e9;
+  else if (unit.empty() && v == 0.0)
+    scale_ns = 1.0;
   else if (unit.empty()) {
-    throw std::invalid_argument(quote(what, text) +
-                                ": a duration needs a unit (ns, us, ms, s, min, h), e.g. '250ms'");
+    throw std::invalid_argument(quote(what, text) + ": a duration needs a unit (ns, us, ms, s, min, h), e.g. '250ms'");
   } else {
     throw std::invalid_argument(quote(what, text) + ": unknown unit '" + std::string(unit) +
                                 "' (use ns, us, ms, s, min or h)");
@@ -73,8 +79,7 @@ double parse_probability(std::string_view text, std::string_view what) {
   if (rest == "%") {
     v /= 100.0;
   } else if (!rest.empty()) {
-    throw std::invalid_argument(quote(what, text) +
-                                ": expected a fraction like 0.03 or a percentage like 3%");
+    throw std::invalid_argument(quote(what, text) + ": expected a fraction like 0.03 or a percentage like 3%");
   }
   if (v < 0.0 || v > 1.0) {
     throw std::invalid_argument(quote(what, text) + ": a probability must lie in [0, 1] (0%..100%)");
@@ -88,8 +93,8 @@ double parse_number(std::string_view text, std::string_view what, double lo, dou
   const double v = leading_number(t, what, rest);
   if (!trim(rest).empty()) throw std::invalid_argument(quote(what, text) + ": trailing characters after the number");
   if (v < lo || v > hi) {
-    throw std::invalid_argument(quote(what, text) + ": must lie in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "]");
+    throw std::invalid_argument(quote(what, text) + ": must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                                "]");
   }
   return v;
 }

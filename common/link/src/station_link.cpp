@@ -1,8 +1,8 @@
 #include "telemill/link/station_link.hpp"
 
-#include <semaphore>
-
 #include <spdlog/spdlog.h>
+
+#include <semaphore>
 
 #include "dds_support.hpp"
 #include "telemill/link/convert.hpp"
@@ -81,18 +81,18 @@ struct StationLink::Impl {
         session(o, "telemill-station-m" + std::to_string(o.machine_id)) {
     topics.create(session, o, kStationHeartbeatTopic, kMachineHeartbeatTopic);
 
-    setpoint_writer = session.make_writer(topics.setpoint.get(), "telemill_setpoint_writer", &setpoint_watch,
-                                          WriterWatch::mask());
-    command_writer = session.make_writer(topics.command.get(), "telemill_command_writer", &command_watch,
-                                         WriterWatch::mask());
+    setpoint_writer =
+        session.make_writer(topics.setpoint.get(), "telemill_setpoint_writer", &setpoint_watch, WriterWatch::mask());
+    command_writer =
+        session.make_writer(topics.command.get(), "telemill_command_writer", &command_watch, WriterWatch::mask());
     hb_writer = session.make_writer(topics.own_hb.get(), "telemill_heartbeat_writer", &hb_watch, WriterWatch::mask());
-    status_reader = session.make_reader(topics.status.get(), "telemill_status_reader", &readers,
-                                        StationReaders::mask());
+    status_reader =
+        session.make_reader(topics.status.get(), "telemill_status_reader", &readers, StationReaders::mask());
     ack_reader = session.make_reader(topics.ack.get(), "telemill_ack_reader", &readers, StationReaders::mask());
     readers.status_reader = status_reader.get();
     readers.ack_reader = ack_reader.get();
-    peer_hb_reader = session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor,
-                                         PeerMonitor::mask());
+    peer_hb_reader =
+        session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor, PeerMonitor::mask());
     monitor.attach(hb_writer.get());
     monitor.start();
     publisher = std::thread([this] { publish_loop(); });
@@ -139,7 +139,7 @@ struct StationLink::Impl {
 
   LinkOptions opts;
   LinkCounters counters;
-  SetpointHistory history;  // publisher thread only
+  SetpointHistory history;            // publisher thread only
   telemill_idl::SetpointBatch batch;  // publisher thread only
   BoundedQueue<QueuedSetpoint, 256> queue;
   std::counting_semaphore<(1 << 30)> wake{0};
@@ -184,8 +184,8 @@ void StationLink::repeat_last_batch() noexcept {
 void StationLink::send_command(const Command& cmd) noexcept {
   if (cmd.machine_id != impl_->opts.machine_id) {
     LinkCounters::inc(impl_->counters.setpoints_refused_local);
-    spdlog::warn("link: command {} for machine {} refused by the link of machine {}", cmd.command_id,
-                 cmd.machine_id, impl_->opts.machine_id);
+    spdlog::warn("link: command {} for machine {} refused by the link of machine {}", cmd.command_id, cmd.machine_id,
+                 impl_->opts.machine_id);
     return;
   }
   std::lock_guard<std::mutex> lk(impl_->command_mu);
@@ -199,18 +199,28 @@ void StationLink::send_command(const Command& cmd) noexcept {
   if (impl_->command_writer->write(&w)) LinkCounters::inc(impl_->counters.commands_sent);
 }
 
-bool StationLink::peer_alive() const noexcept { return impl_->monitor.alive(); }
+bool StationLink::peer_alive() const noexcept {
+  return impl_->monitor.alive();
+}
 
 bool StationLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
   return detail::wait_for_peer(impl_->monitor, impl_->command_watch, impl_->setpoint_watch, timeout);
 }
 
-LinkStats StationLink::stats() const noexcept { return impl_->counters.snapshot(impl_->topics.payloads_refused()); }
+LinkStats StationLink::stats() const noexcept {
+  return impl_->counters.snapshot(impl_->topics.payloads_refused());
+}
 
-bool StationLink::has_impairment_layer() const noexcept { return impl_->session.impairment() != nullptr; }
+bool StationLink::has_impairment_layer() const noexcept {
+  return impl_->session.impairment() != nullptr;
+}
 
-void StationLink::set_partitioned(bool on) noexcept { detail::set_partitioned(impl_->session, on); }
+void StationLink::set_partitioned(bool on) noexcept {
+  detail::set_partitioned(impl_->session, on);
+}
 
-ImpairmentStats StationLink::impairment_stats() const { return detail::impairment_stats(impl_->session); }
+ImpairmentStats StationLink::impairment_stats() const {
+  return detail::impairment_stats(impl_->session);
+}
 
 }  // namespace telemill::link

@@ -56,7 +56,9 @@ PointHull swept_hull_of(const Triangle& t, const Eigen::Vector3d& d) {
   return h;
 }
 
-double tool_distance(const ToolCore& c, const PointHull& h) { return gjk_distance(c, h).distance - c.margin; }
+double tool_distance(const ToolCore& c, const PointHull& h) {
+  return gjk_distance(c, h).distance - c.margin;
+}
 
 // Smallest-norm correction of target onto {y : n_i . (y - x) >= 0}: tries
 // every active set (at most 3 planes, so 8 sets) and keeps the nearest
@@ -111,12 +113,8 @@ ToolModel ToolModel::from(const ToolShape& t) {
   }
   ToolModel m;
   switch (t.kind) {
-    case ToolKind::ball:
-      m = ToolModel{0.0, t.radius_mm, t.length_mm, t.radius_mm};
-      break;
-    case ToolKind::flat:
-      m = ToolModel{t.radius_mm, 0.0, t.length_mm, 0.0};
-      break;
+    case ToolKind::ball: m = ToolModel{0.0, t.radius_mm, t.length_mm, t.radius_mm}; break;
+    case ToolKind::flat: m = ToolModel{t.radius_mm, 0.0, t.length_mm, 0.0}; break;
     case ToolKind::bull_nose:
       if (!(t.corner_radius_mm > 0.0) || !(t.corner_radius_mm <= t.radius_mm)) {
         throw std::invalid_argument("tool: bull-nose corner_radius_mm must be in (0, radius_mm], got " +
@@ -157,19 +155,25 @@ MeshStencil::MeshStencil(const std::vector<TriangleMesh>& bodies, const ToolShap
 
 MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool, double plane_z_mm,
                          std::string description, MeshStencilOptions options)
-    : bvh_(std::move(triangles)), tool_(tool), touch_tool_(tool.eroded(kTouchMm)),
+    : bvh_(std::move(triangles)),
+      tool_(tool),
+      touch_tool_(tool.eroded(kTouchMm)),
       verify_tool_(tool.eroded(0.5 * kTouchMm)),
-      start_tool_(tool.eroded(1e-6)), plane_z_mm_(plane_z_mm), description_(std::move(description)),
+      start_tool_(tool.eroded(1e-6)),
+      plane_z_mm_(plane_z_mm),
+      description_(std::move(description)),
       opt_(options) {
   if (!std::isfinite(plane_z_mm)) throw std::invalid_argument("stencil: tooling plane z is not finite");
-  if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1 || opt_.max_iterations > 32) throw std::invalid_argument("stencil: bad options");
+  if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1 || opt_.max_iterations > 32)
+    throw std::invalid_argument("stencil: bad options");
 }
 
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
-  return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= below; },
-                    [&](const Triangle& t) {
+  return bvh_.visit(
+      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= below; },
+      [&](const Triangle& t) {
         return triangle_box_distance(core, t) < below && tool_distance(core, hull_of(t)) < below;
       });
 }
@@ -231,7 +235,11 @@ bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
         });
     return w;
   };
-  const auto dir = [](int i) { return Eigen::Vector3d(kDirs[static_cast<std::size_t>(i)][0], kDirs[static_cast<std::size_t>(i)][1], kDirs[static_cast<std::size_t>(i)][2]).normalized(); };
+  const auto dir = [](int i) {
+    return Eigen::Vector3d(kDirs[static_cast<std::size_t>(i)][0], kDirs[static_cast<std::size_t>(i)][1],
+                           kDirs[static_cast<std::size_t>(i)][2])
+        .normalized();
+  };
   const bool i0 = winding(dir(0)) != 0;
   const bool i1 = winding(dir(1)) != 0;
   if (i0 == i1) return i0;

@@ -1,12 +1,12 @@
 #include "telemill/mesh/scene_file.hpp"
 
+#include <toml++/toml.h>
+
+#include <Eigen/Geometry>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
-
-#include <Eigen/Geometry>
-#include <toml++/toml.h>
 
 namespace telemill::mesh {
 namespace {
@@ -102,11 +102,13 @@ BodySpec parse_body(const toml::table& t, const std::string& src, const std::str
   if (file.empty()) fail(src, where + ".file", "missing: name the STL file");
   b.file = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : base / file;
   b.placement.scale = get_number(t, "scale", 1.0, src, where);
-  if (!(b.placement.scale > 0.0)) fail(src, where + ".scale", "must be positive (a negative scale turns the solid inside out)");
+  if (!(b.placement.scale > 0.0))
+    fail(src, where + ".scale", "must be positive (a negative scale turns the solid inside out)");
   b.placement.rotate_deg = get_vec3(t, "rotate_deg", Eigen::Vector3d::Zero(), src, where);
   b.placement.translate_mm = get_vec3(t, "translate_mm", Eigen::Vector3d::Zero(), src, where);
   const std::string place = get_string(t, "place", "centred", src, where);
-  if (place != "centred" && place != "as-is") fail(src, where + ".place", "must be \"centred\" or \"as-is\", got \"" + place + "\"");
+  if (place != "centred" && place != "as-is")
+    fail(src, where + ".place", "must be \"centred\" or \"as-is\", got \"" + place + "\"");
   b.placement.centred = place == "centred";
   return b;
 }
@@ -249,10 +251,12 @@ MeshScene build_scene(const SceneSpec& spec, const MachineProfile& profile, cons
   std::size_t n = 0;
   for (const auto& b : scene.bodies) n += b.size();
   std::ostringstream d;
-  const char* kind = spec.tool.kind == ToolKind::ball ? "ball" : spec.tool.kind == ToolKind::flat ? "flat" : "bull-nose";
+  const char* kind = spec.tool.kind == ToolKind::ball   ? "ball"
+                     : spec.tool.kind == ToolKind::flat ? "flat"
+                                                        : "bull-nose";
   d << "mesh scene '" << spec.name << "': " << n << " triangles in " << scene.bodies.size() << " bodies, " << kind
-    << " end mill r=" << spec.tool.radius_mm << " mm, length " << spec.tool.length_mm << " mm, tooling plane z="
-    << scene.plane_z_mm << " mm";
+    << " end mill r=" << spec.tool.radius_mm << " mm, length " << spec.tool.length_mm
+    << " mm, tooling plane z=" << scene.plane_z_mm << " mm";
   scene.stencil = std::make_shared<MeshStencil>(scene.bodies, spec.tool, scene.plane_z_mm, d.str(), options);
   return scene;
 }

@@ -13,12 +13,15 @@ TriangleMesh uv_sphere(const Eigen::Vector3d& c, double r, int bands, int segmen
     const double th = M_PI * i / bands;
     for (int j = 0; j < segments; ++j) {
       const double ph = 2.0 * M_PI * j / segments;
-      m.vertices.push_back(c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)));
+      m.vertices.push_back(c +
+                           r * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)));
     }
   }
   m.vertices.push_back(c - Eigen::Vector3d(0, 0, r));  // south pole
   const auto S = static_cast<std::uint32_t>(segments);
-  auto ring = [&](int i, int j) { return 1u + static_cast<std::uint32_t>(i - 1) * S + static_cast<std::uint32_t>(j) % S; };
+  auto ring = [&](int i, int j) {
+    return 1u + static_cast<std::uint32_t>(i - 1) * S + static_cast<std::uint32_t>(j) % S;
+  };
   const auto south = static_cast<std::uint32_t>(m.vertices.size() - 1);
   for (int j = 0; j < segments; ++j) m.triangles.push_back({0u, ring(1, j), ring(1, j + 1)});
   for (int i = 1; i < bands - 1; ++i) {
@@ -82,7 +85,9 @@ TriangleMesh heightfield_solid(double x0, double x1, double y0, double y1, int n
 }
 
 namespace {
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 }  // namespace
 
 TriangleMesh extrude_xz(const std::vector<Eigen::Vector2d>& poly, double y0, double y1) {

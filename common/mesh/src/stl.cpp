@@ -23,7 +23,9 @@ std::uint32_t read_u32_le(const char* p) {
   return v;
 }
 
-float read_f32_le(const char* p) { return std::bit_cast<float>(read_u32_le(p)); }
+float read_f32_le(const char* p) {
+  return std::bit_cast<float>(read_u32_le(p));
+}
 
 // Welds a triangle soup (3 corners per triangle) into an indexed mesh.
 // Sorting instead of hashing: deterministic and fast on millions of corners.
@@ -70,7 +72,8 @@ TriangleMesh parse_binary(std::string_view bytes, const std::string& name) {
     const char* rec = bytes.data() + 84 + std::size_t{t} * 50;
     for (int c = 0; c < 3; ++c) {
       const char* v = rec + 12 + 12 * c;
-      corners.emplace_back(static_cast<double>(read_f32_le(v)), static_cast<double>(read_f32_le(v + 4)), static_cast<double>(read_f32_le(v + 8)));
+      corners.emplace_back(static_cast<double>(read_f32_le(v)), static_cast<double>(read_f32_le(v + 4)),
+                           static_cast<double>(read_f32_le(v + 8)));
     }
   }
   check_finite(corners, name);
@@ -96,7 +99,8 @@ class Tokens {
 
   std::string_view expect_any(const char* what) {
     std::string_view tok;
-    if (!next(tok)) fail(name_, "truncated ASCII STL: expected " + std::string(what) + " at line " + std::to_string(line_));
+    if (!next(tok))
+      fail(name_, "truncated ASCII STL: expected " + std::string(what) + " at line " + std::to_string(line_));
     return tok;
   }
 
@@ -191,7 +195,8 @@ Eigen::Vector3d TriangleMesh::max_corner() const {
 
 double TriangleMesh::signed_volume_mm3() const {
   // Divergence theorem about the centroid of the box, for less cancellation.
-  const Eigen::Vector3d o = vertices.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(0.5 * (min_corner() + max_corner()));
+  const Eigen::Vector3d o =
+      vertices.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(0.5 * (min_corner() + max_corner()));
   double six_v = 0.0;
   for (const auto& t : triangles) {
     six_v += (vertices[t[0]] - o).dot((vertices[t[1]] - o).cross(vertices[t[2]] - o));
@@ -277,7 +282,8 @@ void validate_solid(const TriangleMesh& m, const std::string& name) {
     std::size_t j = i;
     while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
     const std::size_t count = j - i;
-    if (count == 1) fail(name, "open mesh: " + edge_name(edges[i]) + " belongs to one triangle only (a hole in the surface)");
+    if (count == 1)
+      fail(name, "open mesh: " + edge_name(edges[i]) + " belongs to one triangle only (a hole in the surface)");
     if (count > 2) {
       fail(name, "non-manifold mesh: " + edge_name(edges[i]) + " is shared by " + std::to_string(count) + " triangles");
     }
@@ -293,7 +299,8 @@ void validate_solid(const TriangleMesh& m, const std::string& name) {
   if (vol < 0.0) {
     fail(name, "inverted mesh: the triangles face inward (signed volume " + std::to_string(vol) + " mm^3)");
   }
-  if (!(vol > 1e-12 * ext.prod())) fail(name, "mesh encloses no volume (signed volume " + std::to_string(vol) + " mm^3)");
+  if (!(vol > 1e-12 * ext.prod()))
+    fail(name, "mesh encloses no volume (signed volume " + std::to_string(vol) + " mm^3)");
 }
 
 TriangleMesh load_solid_stl(const std::filesystem::path& file) {
@@ -306,7 +313,9 @@ namespace {
 void put_u32(std::string& s, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
 }
-void put_f32(std::string& s, double v) { put_u32(s, std::bit_cast<std::uint32_t>(static_cast<float>(v))); }
+void put_f32(std::string& s, double v) {
+  put_u32(s, std::bit_cast<std::uint32_t>(static_cast<float>(v)));
+}
 Eigen::Vector3d unit_normal(const TriangleMesh& m, const std::array<std::uint32_t, 3>& t) {
   const Eigen::Vector3d n = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
   const double len = n.norm();

@@ -83,8 +83,8 @@ std::string svg(const tmm::TriangleMesh& m) {
     << m.size() << "-triangle preview (shipped part is finer)</text>\n";
   for (const auto& f : faces) {
     o << "<polygon points=\"" << ox + s * f.a.x() << ',' << oy - s * f.a.y() << ' ' << ox + s * f.b.x() << ','
-      << oy - s * f.b.y() << ' ' << ox + s * f.c.x() << ',' << oy - s * f.c.y() << "\" fill=\"rgb(" << f.shade
-      << ',' << f.shade << ',' << std::min(255, f.shade + 20) << ")\" stroke=\"none\"/>\n";
+      << oy - s * f.b.y() << ' ' << ox + s * f.c.x() << ',' << oy - s * f.c.y() << "\" fill=\"rgb(" << f.shade << ','
+      << f.shade << ',' << std::min(255, f.shade + 20) << ")\" stroke=\"none\"/>\n";
   }
   o << "</svg>\n";
   return o.str();

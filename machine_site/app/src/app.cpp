@@ -7,15 +7,13 @@
 
 namespace telemill::machine_site {
 
-std::unique_ptr<DriveBackend> make_backend(const std::string& name, const SimDriveConfig& drive,
-                                           MonoTime start) {
+std::unique_ptr<DriveBackend> make_backend(const std::string& name, const SimDriveConfig& drive, MonoTime start) {
   if (name == "sim") return std::make_unique<SimMillBackend>(drive, start);
   throw std::invalid_argument("unknown drive backend '" + name + "' (known: sim)");
 }
 
 MachineSiteApp::MachineSiteApp(const MachineProfile& profile, const CoreConfig& cfg,
-                               std::unique_ptr<DriveBackend> backend, StatusSink& sink,
-                               Clock& clock)
+                               std::unique_ptr<DriveBackend> backend, StatusSink& sink, Clock& clock)
     : backend_(std::move(backend)), clock_(clock) {
   if (!backend_) throw std::invalid_argument("machine site: no drive backend");
   core_ = std::make_unique<MachineCore>(profile, cfg, *backend_, sink);

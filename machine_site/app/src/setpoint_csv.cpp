@@ -40,7 +40,10 @@ std::vector<TimedSetpoint> parse_setpoint_csv(const std::string& text, const std
     std::string cell;
     std::istringstream ls(line);
     while (std::getline(ls, cell, ',')) f.push_back(cell);
-    if (f.size() != 8) fail(source, n, "expected 8 fields (rx_s,session_id,sequence,source_time_ns,period_ns,x_mm,y_mm,z_mm), got " + std::to_string(f.size()));
+    if (f.size() != 8)
+      fail(source, n,
+           "expected 8 fields (rx_s,session_id,sequence,source_time_ns,period_ns,x_mm,y_mm,z_mm), got " +
+               std::to_string(f.size()));
     TimedSetpoint t;
     t.rx_s = parse_field<double>(f[0], source, n, "rx_s");
     t.sp.machine_id = machine_id;

@@ -27,10 +27,14 @@ std::string summary_json(const MachineStatus& st, const LoopStats& loop, const D
   for (std::size_t i = 0; i < kReasonCount; ++i) {
     if (c.rejected[i] != 0) rej[std::string(to_string(static_cast<Reason>(i)))] = c.rejected[i];
   }
-  j["counters"] = {{"received", c.received},           {"executed", c.executed},
-                   {"rejected_total", c.rejected_total}, {"rejected", rej},
-                   {"holds", c.holds},                 {"steps_commanded", c.steps_commanded},
-                   {"steps_taken", c.steps_taken},     {"steps_lost", c.steps_lost},
+  j["counters"] = {{"received", c.received},
+                   {"executed", c.executed},
+                   {"rejected_total", c.rejected_total},
+                   {"rejected", rej},
+                   {"holds", c.holds},
+                   {"steps_commanded", c.steps_commanded},
+                   {"steps_taken", c.steps_taken},
+                   {"steps_lost", c.steps_lost},
                    {"inbox_overflow", c.inbox_overflow}};
   j["loop"] = {{"cycles", loop.cycles},
                {"overruns", loop.overruns},

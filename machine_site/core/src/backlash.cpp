@@ -24,8 +24,7 @@ bool BacklashCompensator::slewing(int axis) const noexcept {
   return enabled_ && std::fabs(offset_[u] - dir_[u] * 0.5 * ax_[u].backlash_mm) > 1e-12;
 }
 
-const std::array<double, 3>& BacklashCompensator::update(const std::array<double, 3>& c_mm,
-                                                         double dt_s) noexcept {
+const std::array<double, 3>& BacklashCompensator::update(const std::array<double, 3>& c_mm, double dt_s) noexcept {
   if (!enabled_) return offset_;
   for (std::size_t i = 0; i < 3; ++i) {
     const Axis& a = ax_[i];

@@ -18,9 +18,8 @@ bool StallCatchUp::active() const noexcept {
   return false;
 }
 
-void StallCatchUp::resync(const std::array<double, 3>& target_mm,
-                          const std::array<double, 3>& path_rate_mm_s, const DriveFeedback& fb,
-                          double dt_s) noexcept {
+void StallCatchUp::resync(const std::array<double, 3>& target_mm, const std::array<double, 3>& path_rate_mm_s,
+                          const DriveFeedback& fb, double dt_s) noexcept {
   for (std::size_t i = 0; i < 3; ++i) {
     const AxisFeedback& a = fb.axis[i];
     if (!std::isfinite(a.generator_mm) || !std::isfinite(a.generator_rate_mm_s)) continue;
@@ -30,8 +29,7 @@ void StallCatchUp::resync(const std::array<double, 3>& target_mm,
 }
 
 void StallCatchUp::update(double dt_s) noexcept {
-  for (std::size_t i = 0; i < 3; ++i)
-    slew_toward(0.0, ax_[i].speed_mm_s, ax_[i].accel_mm_s2, dt_s, q_[i], qv_[i]);
+  for (std::size_t i = 0; i < 3; ++i) slew_toward(0.0, ax_[i].speed_mm_s, ax_[i].accel_mm_s2, dt_s, q_[i], qv_[i]);
 }
 
 }  // namespace telemill::machine_site

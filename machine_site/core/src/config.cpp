@@ -1,8 +1,8 @@
+#include "telemill/machine_site/config.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
-
-#include "telemill/machine_site/config.hpp"
 
 namespace telemill::machine_site {
 namespace {

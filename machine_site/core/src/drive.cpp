@@ -1,7 +1,8 @@
 #include "telemill/machine_site/drive.hpp"
 
-#include <algorithm>
 #include <time.h>
+
+#include <algorithm>
 
 namespace telemill::machine_site {
 namespace {

@@ -37,8 +37,7 @@ const MachineProfile& checked(const MachineProfile& p, const CoreConfig& cfg) {
 
 }  // namespace
 
-MachineCore::MachineCore(const MachineProfile& profile, const CoreConfig& cfg, DriveBackend& drive,
-                         StatusSink& sink)
+MachineCore::MachineCore(const MachineProfile& profile, const CoreConfig& cfg, DriveBackend& drive, StatusSink& sink)
     : profile_(checked(profile, cfg)),
       cfg_(cfg),
       drive_(drive),
@@ -105,8 +104,7 @@ Status MachineCore::step(MonoTime now) noexcept {
   // impact decays) the table stands still by design: that is reported apart,
   // so the proxy bound (docs/proxy-bound.md) is checked where it applies.
   if (backlash_.slewing(0) || backlash_.slewing(1) || backlash_.slewing(2)) last_takeup_ = now;
-  if (have_c_at_now_ && fb_.table_measured &&
-      (state_ == MachineState::running || state_ == MachineState::hold)) {
+  if (have_c_at_now_ && fb_.table_measured && (state_ == MachineState::running || state_ == MachineState::hold)) {
     Eigen::Vector3d table(fb_.axis[0].table_mm, fb_.axis[1].table_mm, fb_.axis[2].table_mm);
     const double err = (table - c_at_now_M_.v).norm();
     max_tracking_error_incl_takeup_mm_ = std::max(max_tracking_error_incl_takeup_mm_, err);
@@ -141,8 +139,7 @@ Status MachineCore::step(MonoTime now) noexcept {
 
   // 5. Motor targets with backlash compensation, to the drive. Not before
   // homing: the path means nothing until the position is known.
-  const bool output =
-      state_ == MachineState::ready || state_ == MachineState::running || state_ == MachineState::hold;
+  const bool output = state_ == MachineState::ready || state_ == MachineState::running || state_ == MachineState::hold;
   if (output) {
     const std::array<double, 3> c = path_mm();
     const double dt_s = to_seconds(servo_period_);
@@ -305,9 +302,7 @@ CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept
   const bool stopped = state_ == MachineState::hold && at_rest();
 
   switch (cmd.type) {
-    case CommandType::estop:
-      enter_stop_state(MachineState::estop, Reason::operator_estop, now);
-      return accept();
+    case CommandType::estop: enter_stop_state(MachineState::estop, Reason::operator_estop, now); return accept();
 
     case CommandType::enable:
       if (state_ == MachineState::estop || state_ == MachineState::fault) return refuse(Reason::wrong_state);

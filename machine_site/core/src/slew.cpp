@@ -5,8 +5,7 @@
 
 namespace telemill::machine_site {
 
-void slew_toward(double target, double v_max, double a_max, double dt_s, double& x,
-                 double& v) noexcept {
+void slew_toward(double target, double v_max, double a_max, double dt_s, double& x, double& v) noexcept {
   const double err = target - x;
   if (std::fabs(err) < 1e-12 && std::fabs(v) < 1e-12) {
     x = target;

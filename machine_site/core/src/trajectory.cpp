@@ -8,7 +8,9 @@
 namespace telemill::machine_site {
 
 namespace {
-Eigen::Vector3d vec(const std::array<double, 3>& a) { return Eigen::Vector3d(a[0], a[1], a[2]); }
+Eigen::Vector3d vec(const std::array<double, 3>& a) {
+  return Eigen::Vector3d(a[0], a[1], a[2]);
+}
 }  // namespace
 
 Trajectory::Trajectory(const std::array<double, 3>& v_max_mm_s, const std::array<double, 3>& a_max_mm_s2,
@@ -84,8 +86,7 @@ std::uint32_t Trajectory::begin_hold(std::int64_t t_ns, PlayoutBuffer& buf) noex
   return reached;
 }
 
-void Trajectory::eval_stream(std::int64_t t_ns, PlayoutBuffer& buf, std::uint32_t& reached,
-                             bool& starved) noexcept {
+void Trajectory::eval_stream(std::int64_t t_ns, PlayoutBuffer& buf, std::uint32_t& reached, bool& starved) noexcept {
   if (!first_reached_ && t_ns >= seg_a_.play_ns) {
     first_reached_ = true;
     ++reached;

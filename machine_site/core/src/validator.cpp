@@ -11,7 +11,9 @@ namespace {
 constexpr double kRelSlack = 1e-6;
 constexpr double kAbsSlackMm = 1e-9;
 
-bool within(double value, double limit) { return std::fabs(value) <= limit * (1.0 + kRelSlack) + kAbsSlackMm; }
+bool within(double value, double limit) {
+  return std::fabs(value) <= limit * (1.0 + kRelSlack) + kAbsSlackMm;
+}
 
 }  // namespace
 
@@ -122,6 +124,8 @@ void SetpointValidator::accept(const Setpoint& sp) noexcept {
   last_src_ns_ = sp.source_time_ns;
 }
 
-void SetpointValidator::end() noexcept { active_ = false; }
+void SetpointValidator::end() noexcept {
+  active_ = false;
+}
 
 }  // namespace telemill::machine_site

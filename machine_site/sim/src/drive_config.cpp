@@ -1,21 +1,23 @@
 #include "telemill/machine_site/drive_config.hpp"
 
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
 #include <numbers>
 #include <sstream>
-#include <toml++/toml.h>
 
 namespace telemill::machine_site {
 namespace {
 
 constexpr std::array<const char*, 3> kAxisNames{"x", "y", "z"};
-const std::initializer_list<std::string_view> kMotorKeys{
-    "full_steps_per_rev", "microsteps", "holding_torque_nm", "corner_speed_rev_s", "rotor_inertia_kg_m2",
-    "slip_damping_nm_s_per_rad", "viscous_damping_nm_s_per_rad"};
-const std::initializer_list<std::string_view> kMechKeys{"lead_mm", "moving_mass_kg", "friction_n",
-                                                        "screw_efficiency", "backlash_mm"};
+const std::initializer_list<std::string_view> kMotorKeys{"full_steps_per_rev",          "microsteps",
+                                                         "holding_torque_nm",           "corner_speed_rev_s",
+                                                         "rotor_inertia_kg_m2",         "slip_damping_nm_s_per_rad",
+                                                         "viscous_damping_nm_s_per_rad"};
+const std::initializer_list<std::string_view> kMechKeys{"lead_mm", "moving_mass_kg", "friction_n", "screw_efficiency",
+                                                        "backlash_mm"};
 
 std::string fmt(double v) {
   std::ostringstream o;
@@ -74,7 +76,8 @@ void check(const Reader& r, bool ok, const std::string& key, const std::string& 
 void validate_axis(const Reader& r, const StepperAxisParams& a, const std::string& p, const AxisProfile& prof,
                    double physics_rate_hz) {
   check(r, a.full_steps_per_rev >= 4 && a.full_steps_per_rev % 4 == 0 && a.full_steps_per_rev <= 1000,
-        p + "full_steps_per_rev", "must be a multiple of 4 in [4, 1000] (hybrid steppers: 4 full steps per electrical period)");
+        p + "full_steps_per_rev",
+        "must be a multiple of 4 in [4, 1000] (hybrid steppers: 4 full steps per electrical period)");
   check(r, a.microsteps >= 1 && a.microsteps <= 256 && (a.microsteps & (a.microsteps - 1)) == 0, p + "microsteps",
         "must be a power of two in [1, 256]");
   check(r, a.holding_torque_nm > 0.0, p + "holding_torque_nm", "must be > 0");
@@ -120,8 +123,8 @@ SimDriveConfig parse_drive_config(std::string_view toml_text, const std::string&
   try {
     root = toml::parse(toml_text, source_name);
   } catch (const toml::parse_error& e) {
-    throw DriveConfigError(source_name + ": (syntax, line " + std::to_string(e.source().begin.line) + "): " +
-                           std::string(e.description()));
+    throw DriveConfigError(source_name + ": (syntax, line " + std::to_string(e.source().begin.line) +
+                           "): " + std::string(e.description()));
   }
   r.only(root, "", {"drive", "motor", "axis"});
   SimDriveConfig cfg;
@@ -130,7 +133,7 @@ SimDriveConfig parse_drive_config(std::string_view toml_text, const std::string&
   if (drive == nullptr) r.fail("drive", "missing (a table is required)");
   r.only(*drive, "drive.", {"name", "description", "physics_rate_hz"});
   cfg.name = drive->get("name") && drive->get("name")->value<std::string>() ? *drive->get("name")->value<std::string>()
-                                                                             : profile.name;
+                                                                            : profile.name;
   cfg.physics_rate_hz = r.number(drive, nullptr, "drive.", "physics_rate_hz");
   const toml::table* motor = root["motor"].as_table();
   if (motor) r.only(*motor, "motor.", kMotorKeys);

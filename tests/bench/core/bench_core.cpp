@@ -82,8 +82,8 @@ void BM_AnalysisStep(benchmark::State& state, const char* profile, const char* s
     contact += (vt.flags & (kCollision | kBraking)) != 0;
     if (++i == r.path.size()) i = 0;
   }
-  state.counters["contact_frac"] =
-      benchmark::Counter(static_cast<double>(contact) / static_cast<double>(std::max<std::int64_t>(1, state.iterations())));
+  state.counters["contact_frac"] = benchmark::Counter(
+      static_cast<double>(contact) / static_cast<double>(std::max<std::int64_t>(1, state.iterations())));
 }
 
 void BM_AnalysisStepLatency(benchmark::State& state, const char* profile, const char* scene) {
@@ -102,7 +102,9 @@ void BM_AnalysisStepLatency(benchmark::State& state, const char* profile, const 
     if (++i == r.path.size()) i = 0;
   }
   std::sort(ns.begin(), ns.end());
-  auto pct = [&](double q) { return ns.empty() ? 0.0 : ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1))]; };
+  auto pct = [&](double q) {
+    return ns.empty() ? 0.0 : ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1))];
+  };
   state.counters["p50_ns"] = pct(0.50);
   state.counters["p90_ns"] = pct(0.90);
   state.counters["p99_ns"] = pct(0.99);
@@ -136,8 +138,8 @@ void register_all() {
       benchmark::RegisterBenchmark((std::string("AnalysisStep/") + p + "/" + s).c_str(), BM_AnalysisStep, p, s)
           ->Repetitions(5)
           ->ReportAggregatesOnly(true);
-      benchmark::RegisterBenchmark((std::string("AnalysisStepLatency/") + p + "/" + s).c_str(),
-                                   BM_AnalysisStepLatency, p, s)
+      benchmark::RegisterBenchmark((std::string("AnalysisStepLatency/") + p + "/" + s).c_str(), BM_AnalysisStepLatency,
+                                   p, s)
           ->Iterations(200000);
     }
   }

@@ -36,8 +36,10 @@ class Collect final : public SetpointObserver {
  public:
   void on_setpoint_receipt(const SetpointReceipt& r) noexcept override {
     std::lock_guard<std::mutex> lk(mu);
-    if (!r.recovered) us.push_back(static_cast<double>(r.rx_time_ns - r.write_time_ns) * 1e-3);
-    else ++recovered;
+    if (!r.recovered)
+      us.push_back(static_cast<double>(r.rx_time_ns - r.write_time_ns) * 1e-3);
+    else
+      ++recovered;
   }
   std::mutex mu;
   std::vector<double> us;
@@ -69,8 +71,8 @@ int run_case(const std::string& name, const std::string& transport, std::chrono:
   MachineLink link(o, inbox, &c);
   const auto count = static_cast<std::uint64_t>(seconds * 1000.0);
   telemill::link::test::Child station({peer_path(), "--role", "station", "--domain", std::to_string(domain),
-                                       "--transport", transport, "--count", std::to_string(count), "--rate",
-                                       "1000", "--linger", "0.5"});
+                                       "--transport", transport, "--count", std::to_string(count), "--rate", "1000",
+                                       "--linger", "0.5"});
   if (!station.started() || station.wait_exit(std::chrono::seconds(static_cast<int>(seconds) + 60)) != 0) {
     std::fprintf(stderr, "%s: the station process failed (%s)\n", name.c_str(), peer_path().c_str());
     return 1;
@@ -94,11 +96,11 @@ int run_case(const std::string& name, const std::string& transport, std::chrono:
               delay.count() > 0 ? "   (figures are latency minus the injected delay)" : "");
   if (link.has_impairment_layer()) {
     const ImpairmentStats is = link.impairment_stats();
-    std::printf("%-12s      impairment worker: %llu packets queued and delivered, %llu later than 100 us, "
-                "%llu later than 1 ms, latest %.1f us\n",
-                "", static_cast<unsigned long long>(is.delivered),
-                static_cast<unsigned long long>(is.late_over_100us), static_cast<unsigned long long>(is.late_over_1ms),
-                static_cast<double>(is.max_late_ns) * 1e-3);
+    std::printf(
+        "%-12s      impairment worker: %llu packets queued and delivered, %llu later than 100 us, "
+        "%llu later than 1 ms, latest %.1f us\n",
+        "", static_cast<unsigned long long>(is.delivered), static_cast<unsigned long long>(is.late_over_100us),
+        static_cast<unsigned long long>(is.late_over_1ms), static_cast<double>(is.max_late_ns) * 1e-3);
   }
   std::fflush(stdout);
   return 0;
@@ -113,9 +115,12 @@ int main(int argc, char** argv) {
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
-      if (a == "--seconds" && i + 1 < argc) seconds = parse_number(argv[++i], "--seconds", 1.0, 3600.0);
-      else if (a == "--delay" && i + 1 < argc) delay = parse_duration(argv[++i], "--delay");
-      else if (a == "--cases" && i + 1 < argc) cases = argv[++i];
+      if (a == "--seconds" && i + 1 < argc)
+        seconds = parse_number(argv[++i], "--seconds", 1.0, 3600.0);
+      else if (a == "--delay" && i + 1 < argc)
+        delay = parse_duration(argv[++i], "--delay");
+      else if (a == "--cases" && i + 1 < argc)
+        cases = argv[++i];
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_link_latency: %s\n", e.what());
@@ -123,8 +128,8 @@ int main(int argc, char** argv) {
   }
   std::printf("setpoint latency, send_setpoint() -> MachineLink receipt, two processes, 1 kHz, %.0f s per case\n",
               seconds);
-  std::printf("%-12s %-4s %8s %9s %9s %9s %9s %10s %6s %5s\n", "case", "tx", "samples", "p50_us", "p90_us",
-              "p99_us", "p999_us", "max_us", "miss", "recov");
+  std::printf("%-12s %-4s %8s %9s %9s %9s %9s %10s %6s %5s\n", "case", "tx", "samples", "p50_us", "p90_us", "p99_us",
+              "p999_us", "max_us", "miss", "recov");
   int rc = 0;
   int domain = 140 + static_cast<int>(getpid() % 40);  // apart from the tests' domains
   std::vector<std::string> list;

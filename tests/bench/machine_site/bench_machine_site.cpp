@@ -213,12 +213,13 @@ void bench_sim_lockstep() {
   std::printf("lock-step: peak %.0f steps/s per axis, >= 200,000 steps/s in %.0f %% of the milliseconds\n", peak,
               100.0 * ms_above / n);
   const MachineStatus& st = app.core().status();
-  std::printf("lock-step %.0f simulated s: state %s, steps/s per axis %.0f / %.0f / %.0f (moving average), "
-              "steps lost %llu\n",
-              sim_s, std::string(to_string(st.state)).c_str(), static_cast<double>(sim.axis(0).steps_commanded()) / sim_s,
-              static_cast<double>(sim.axis(1).steps_commanded()) / sim_s,
-              static_cast<double>(sim.axis(2).steps_commanded()) / sim_s,
-              static_cast<unsigned long long>(st.counters.steps_lost));
+  std::printf(
+      "lock-step %.0f simulated s: state %s, steps/s per axis %.0f / %.0f / %.0f (moving average), "
+      "steps lost %llu\n",
+      sim_s, std::string(to_string(st.state)).c_str(), static_cast<double>(sim.axis(0).steps_commanded()) / sim_s,
+      static_cast<double>(sim.axis(1).steps_commanded()) / sim_s,
+      static_cast<double>(sim.axis(2).steps_commanded()) / sim_s,
+      static_cast<unsigned long long>(st.counters.steps_lost));
   std::printf("lock-step: CPU %.3f s per simulated second (%.1f %% of one core in real time)\n", cpu / sim_s,
               100.0 * cpu / sim_s);
   print_percentiles("servo cycle with 3-axis physics (50 kHz)", us);
@@ -247,13 +248,16 @@ void bench_sim_realtime(double seconds) {
   const double wall = static_cast<double>(mono_ns() - w0) * 1e-9;
   const auto& sim = static_cast<const SimMillBackend&>(app.backend());
   const LoopStats& ls = app.loop_stats();
-  std::printf("real time %.1f s (state %s): %llu cycles, %llu overruns, worst start lateness %.0f us, steps commanded %llu / %llu "
-              "/ %llu, lost %llu\n",
-              wall, std::string(to_string(app.core().state())).c_str(), static_cast<unsigned long long>(ls.cycles), static_cast<unsigned long long>(ls.overruns),
-              static_cast<double>(ls.max_late_ns) * 1e-3, static_cast<unsigned long long>(sim.axis(0).steps_commanded()),
-              static_cast<unsigned long long>(sim.axis(1).steps_commanded()),
-              static_cast<unsigned long long>(sim.axis(2).steps_commanded()),
-              static_cast<unsigned long long>(app.core().status().counters.steps_lost));
+  std::printf(
+      "real time %.1f s (state %s): %llu cycles, %llu overruns, worst start lateness %.0f us, steps commanded %llu / "
+      "%llu "
+      "/ %llu, lost %llu\n",
+      wall, std::string(to_string(app.core().state())).c_str(), static_cast<unsigned long long>(ls.cycles),
+      static_cast<unsigned long long>(ls.overruns), static_cast<double>(ls.max_late_ns) * 1e-3,
+      static_cast<unsigned long long>(sim.axis(0).steps_commanded()),
+      static_cast<unsigned long long>(sim.axis(1).steps_commanded()),
+      static_cast<unsigned long long>(sim.axis(2).steps_commanded()),
+      static_cast<unsigned long long>(app.core().status().counters.steps_lost));
   std::printf("real time: servo thread CPU %.3f s over %.3f s wall = %.1f %% of one core\n", cpu, wall,
               100.0 * cpu / wall);
 }

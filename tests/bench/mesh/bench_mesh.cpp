@@ -15,6 +15,7 @@
 // loader (read, weld, validate, build the index): wall time and resident
 // memory.
 #include <fcl/fcl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,7 +25,6 @@
 #include <fstream>
 #include <random>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "telemill/core/analysis.hpp"
@@ -89,7 +89,8 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
   }
   for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0}}) {
     const auto t0 = Clock::now();
-    const auto stencil = std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{mesh}, tool, base.z(), "relief");
+    const auto stencil =
+        std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{mesh}, tool, base.z(), "relief");
     const double build_s = std::chrono::duration<double>(Clock::now() - t0).count();
     const VirtualToolModel model(prof, stencil, ContactModel::sliding);
     VirtualTool vt;
@@ -118,10 +119,11 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
       }
     }
     const Stats s = stats(step_us);
-    std::printf("%9zu triangles  %-4s  analysis step: median %8.1f us  p99 %8.1f us  max %8.1f us  (%d steps, %d in "
-                "contact; stencil build %.2f s)\n",
-                mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", s.median_us, s.p99_us, s.max_us,
-                static_cast<int>(step_us.size()), contacts, build_s);
+    std::printf(
+        "%9zu triangles  %-4s  analysis step: median %8.1f us  p99 %8.1f us  max %8.1f us  (%d steps, %d in "
+        "contact; stencil build %.2f s)\n",
+        mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", s.median_us, s.p99_us, s.max_us,
+        static_cast<int>(step_us.size()), contacts, build_s);
     if (with_fcl) {
       std::shared_ptr<fcl::CollisionGeometryd> shape;
       double lift = 0.0;
@@ -148,10 +150,11 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
         fcl_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
       }
       const Stats f = stats(fcl_us);
-      std::printf("%9s            %-4s  FCL distance:  median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu queries; "
-                  "FCL build %.2f s)  ratio step/FCL (medians) %.3f\n",
-                  "", tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us, n, fcl_build_s,
-                  s.median_us / f.median_us);
+      std::printf(
+          "%9s            %-4s  FCL distance:  median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu queries; "
+          "FCL build %.2f s)  ratio step/FCL (medians) %.3f\n",
+          "", tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us, n, fcl_build_s,
+          s.median_us / f.median_us);
     }
   }
 }
@@ -169,10 +172,11 @@ void load_time(const MachineProfile& prof, int cells) {
   const auto scene = tmm::load_mesh_scene(file, prof);
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   const double rss1 = rss_mib();
-  std::printf("load + precompute of %zu triangles (binary STL %.0f MiB: read, weld, validate, place, index): %.2f s; "
-              "RSS %.0f MiB -> %.0f MiB (peak %.0f MiB); index %.0f MiB\n",
-              scene.stencil->bvh().triangles().size(), static_cast<double>(std::filesystem::file_size(file)) / 1048576.0, secs, rss0, rss1,
-              rss_mib("VmHWM:"), static_cast<double>(scene.stencil->bvh().memory_bytes()) / 1048576.0);
+  std::printf(
+      "load + precompute of %zu triangles (binary STL %.0f MiB: read, weld, validate, place, index): %.2f s; "
+      "RSS %.0f MiB -> %.0f MiB (peak %.0f MiB); index %.0f MiB\n",
+      scene.stencil->bvh().triangles().size(), static_cast<double>(std::filesystem::file_size(file)) / 1048576.0, secs,
+      rss0, rss1, rss_mib("VmHWM:"), static_cast<double>(scene.stencil->bvh().memory_bytes()) / 1048576.0);
   std::filesystem::remove_all(dir);
 }
 

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   bool no_rt = false;
   cli.add_option("--duration", duration, "seconds")->capture_default_str();
   cli.add_option("--rate", spec.haptic_rate_hz, "haptic loop rate, Hz")->capture_default_str();
-  cli.add_option("--analysis-rate", spec.analysis_rate_hz, "analysis loop rate, Hz (0: profile)")->capture_default_str();
+  cli.add_option("--analysis-rate", spec.analysis_rate_hz, "analysis loop rate, Hz (0: profile)")
+      ->capture_default_str();
   cli.add_option("--profile", spec.machine)->capture_default_str();
   cli.add_option("--device", spec.device)->capture_default_str();
   cli.add_option("--task", spec.task)->capture_default_str();
@@ -69,11 +70,12 @@ int main(int argc, char** argv) {
 
   const LoopTiming* h = run->app->haptic_timing();
   const LoopTiming* a = run->app->analysis_timing();
-  std::printf("bench_haptic_loop: %.0f s at %.0f Hz, machine %s, device %s, task %s, analysis %.0f Hz, %d load thread(s)%s\n",
-              duration, spec.haptic_rate_hz, spec.machine.c_str(), spec.device.c_str(), spec.task.c_str(),
-              run->app->config().effective_analysis_rate_hz(), load, spec.record_dir.empty() ? "" : ", recording");
-  std::printf("  realtime: %s\n", run->app->rt_warning().empty() ? "SCHED_FIFO and mlockall granted"
-                                                                 : run->app->rt_warning().c_str());
+  std::printf(
+      "bench_haptic_loop: %.0f s at %.0f Hz, machine %s, device %s, task %s, analysis %.0f Hz, %d load thread(s)%s\n",
+      duration, spec.haptic_rate_hz, spec.machine.c_str(), spec.device.c_str(), spec.task.c_str(),
+      run->app->config().effective_analysis_rate_hz(), load, spec.record_dir.empty() ? "" : ", recording");
+  std::printf("  realtime: %s\n",
+              run->app->rt_warning().empty() ? "SCHED_FIFO and mlockall granted" : run->app->rt_warning().c_str());
   std::printf("haptic loop: %llu iterations, %llu overruns\n", static_cast<unsigned long long>(h->iterations),
               static_cast<unsigned long long>(h->overruns));
   print("wake-up lateness", h->wake_late);

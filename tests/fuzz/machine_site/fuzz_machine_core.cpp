@@ -104,8 +104,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         sp.source_time_ns = src;
         sp.period_ns = in.u8() < 250 ? period_ns : in.raw<std::int64_t>();
         const MachinePoint here = core->commanded_p_M();
-        sp.p_M = here + MachineVec(in.raw<std::int8_t>() * 1e-3, in.raw<std::int8_t>() * 1e-3,
-                                   in.raw<std::int8_t>() * 1e-3);
+        sp.p_M =
+            here + MachineVec(in.raw<std::int8_t>() * 1e-3, in.raw<std::int8_t>() * 1e-3, in.raw<std::int8_t>() * 1e-3);
         sp.spindle_rpm = in.u8() < 250 ? 0.0 : in.raw<double>();
         core->on_setpoint(sp, now + Nanos{static_cast<std::int64_t>(in.raw<std::int8_t>()) * 1000000});
         break;
@@ -132,16 +132,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         cmd.type = static_cast<CommandType>(in.u8() % 12);
         cmd.flag = (in.u8() & 1) != 0;
         cmd.value = in.raw<double>();
-        cmd.p_M = (op & 0x40) ? MachinePoint(in.raw<double>(), in.raw<double>(), in.raw<double>())
-                              : core->commanded_p_M();
+        cmd.p_M =
+            (op & 0x40) ? MachinePoint(in.raw<double>(), in.raw<double>(), in.raw<double>()) : core->commanded_p_M();
         core->on_command(cmd, now);
         break;
       }
-      case 4:
-        core->on_peer_alive((in.u8() & 1) != 0, now);
-        break;
-      default:
-        break;
+      case 4: core->on_peer_alive((in.u8() & 1) != 0, now); break;
+      default: break;
     }
     // Then some servo cycles, checking the limits after each.
     const int n = 1 + in.u8() % 40;
@@ -162,7 +159,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (stopped_at_once) continue;
         // A velocity step of a_max T at a setpoint (the contract), plus the
         // hold's own a_max dt within the same cycle.
-        if (dv > a.max_accel_mm_s2 * (t + 1e-3) * (1 + 1e-6) + 1e-9) violated("acceleration", dv, a.max_accel_mm_s2 * t);
+        if (dv > a.max_accel_mm_s2 * (t + 1e-3) * (1 + 1e-6) + 1e-9)
+          violated("acceleration", dv, a.max_accel_mm_s2 * t);
         const double table = core->feedback().axis[static_cast<std::size_t>(i)].table_mm;
         if (!std::isfinite(table)) violated("finite table", table, 0);
       }

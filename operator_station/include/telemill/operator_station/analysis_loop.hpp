@@ -18,10 +18,10 @@
 #include "telemill/core/mapping.hpp"
 #include "telemill/core/messages.hpp"
 #include "telemill/core/ports.hpp"
+#include "telemill/core/spsc_ring.hpp"
 #include "telemill/operator_station/commands.hpp"
 #include "telemill/operator_station/seqlock.hpp"
 #include "telemill/operator_station/snapshots.hpp"
-#include "telemill/core/spsc_ring.hpp"
 
 namespace telemill {
 
@@ -39,7 +39,7 @@ struct AnalysisStats {
   std::uint64_t steps{0};
   std::uint64_t setpoints_sent{0};
   std::uint64_t held_steps{0};
-  std::uint64_t step_errors{0};   // VirtualToolModel::step returned non-ok
+  std::uint64_t step_errors{0};  // VirtualToolModel::step returned non-ok
   std::uint64_t reanchors{0};
   std::uint64_t sessions{1};
   std::uint64_t flag_counts[6]{};  // per LimiterFlag bit
@@ -57,8 +57,8 @@ class AnalysisLoop {
  public:
   AnalysisLoop(const Clock& clock, const VirtualToolModel& model, AnalysisSetup setup, HapticMachineMap map,
                VirtualTool initial, const Seqlock<GripSnapshot>& grip, Seqlock<ToolSnapshot>& tool,
-               const Seqlock<StatusSnapshot>& status, const LinkState& link,
-               SpscRing<StationCommand>& commands, SetpointSink& sink, Recorder* recorder);
+               const Seqlock<StatusSnapshot>& status, const LinkState& link, SpscRing<StationCommand>& commands,
+               SetpointSink& sink, Recorder* recorder);
 
   // One iteration at `now`; returns its duration by the clock, ns.
   std::int64_t step(MonoTime now) noexcept;
@@ -93,8 +93,8 @@ class AnalysisLoop {
   StatusSnapshot last_status_{};
   bool clutch_{false};
   std::uint32_t anchored_epoch_{0};
-  bool waiting_for_status_{false};   // re-anchor pending
-  bool open_stream_{true};  // the next setpoint opens a session: send the rest point first
+  bool waiting_for_status_{false};  // re-anchor pending
+  bool open_stream_{true};          // the next setpoint opens a session: send the rest point first
   std::int64_t reanchor_after_ns_{0};
   std::uint64_t seen_regains_{0};
   std::uint64_t session_{1};

@@ -42,8 +42,7 @@ class OperatorStationApp final : public StationInbox {
   // start_M, and sets up the loops. Throws (ConfigError, std::runtime_error)
   // with a message naming what is wrong; nothing has moved then.
   OperatorStationApp(StationConfig config, std::shared_ptr<const Stencil> stencil, const MachinePoint& start_M,
-                     const DeviceFactory& make_device, SetpointSink& setpoints, CommandSink& commands,
-                     TimingMode mode);
+                     const DeviceFactory& make_device, SetpointSink& setpoints, CommandSink& commands, TimingMode mode);
   ~OperatorStationApp() override;
 
   // ---- StationInbox (transport thread) ----
@@ -53,8 +52,8 @@ class OperatorStationApp final : public StationInbox {
   StationInbox& inbox() noexcept { return *this; }
 
   // ---- running ----
-  void run_for(double seconds);   // realtime mode only
-  void step_to(MonoTime t);       // lockstep mode only
+  void run_for(double seconds);  // realtime mode only
+  void step_to(MonoTime t);      // lockstep mode only
   Clock& clock() noexcept { return *clock_; }
   LockstepScheduler& scheduler();  // lockstep mode only
 
@@ -126,7 +125,7 @@ class OperatorStationApp final : public StationInbox {
   bool was_link_alive_{true};
   bool was_faulted_{false};
   std::int64_t haptic_prev_ns_{0};
-  double haptic_rate_hz_{1000.0};    // exactly 1e9 / a whole number of ns
+  double haptic_rate_hz_{1000.0};  // exactly 1e9 / a whole number of ns
   double analysis_rate_hz_{30.0};
 };
 

@@ -23,13 +23,13 @@ struct StationConfig {
   DeviceProfile device;
   ContactModel contact{ContactModel::sliding};
   double haptic_rate_hz{1000.0};
-  double analysis_rate_hz{0.0};     // 0: the machine profile's update rate
-  double stiffness_n_per_m{-1.0};   // < 0: the device profile's stable stiffness
-  double damping_n_s_per_m{-1.0};   // < 0: the device profile's damping
-  double scale{0.0};                // 0: the machine profile's haptic scale
+  double analysis_rate_hz{0.0};    // 0: the machine profile's update rate
+  double stiffness_n_per_m{-1.0};  // < 0: the device profile's stable stiffness
+  double damping_n_s_per_m{-1.0};  // < 0: the device profile's damping
+  double scale{0.0};               // 0: the machine profile's haptic scale
   std::uint32_t machine_id{1};
-  std::filesystem::path record_dir; // empty: no recording
-  bool realtime_priority{true};     // try SCHED_FIFO and mlockall in real time
+  std::filesystem::path record_dir;  // empty: no recording
+  bool realtime_priority{true};      // try SCHED_FIFO and mlockall in real time
   int haptic_priority{80};
   int analysis_priority{70};
   // Hold until the machine reports its position and anchor there (a real

@@ -45,12 +45,12 @@ struct DeviceTiming {
 struct DeviceCounters {
   std::uint64_t reads{0};
   std::uint64_t writes{0};
-  std::uint64_t faults{0};          // reads that returned non-ok
+  std::uint64_t faults{0};  // reads that returned non-ok
   std::uint64_t non_finite{0};
   std::uint64_t timeouts{0};
-  std::uint64_t slow_calls{0};      // backend calls over call_budget_s
-  std::uint64_t force_clipped{0};   // writes whose force was clipped to the limit
-  std::uint64_t force_refused{0};   // non-finite forces replaced by zero
+  std::uint64_t slow_calls{0};     // backend calls over call_budget_s
+  std::uint64_t force_clipped{0};  // writes whose force was clipped to the limit
+  std::uint64_t force_refused{0};  // non-finite forces replaced by zero
 };
 
 class HapticDevice {

@@ -23,17 +23,17 @@ class Recorder;
 
 struct HapticStats {
   std::uint64_t steps{0};
-  std::uint64_t fault_steps{0};      // iterations with force zeroed for a fault
+  std::uint64_t fault_steps{0};  // iterations with force zeroed for a fault
   std::uint64_t saturated_steps{0};
-  std::uint64_t tool_read_misses{0}; // seqlock busy: previous tool kept
-  double max_force_n{0.0};           // largest force magnitude written
+  std::uint64_t tool_read_misses{0};  // seqlock busy: previous tool kept
+  double max_force_n{0.0};            // largest force magnitude written
   Status last_fault{Status::ok};
 };
 
 class HapticLoop {
  public:
-  HapticLoop(const Clock& clock, HapticDevice& device, const CouplingGains& gains,
-             const Seqlock<ToolSnapshot>& tool, Seqlock<GripSnapshot>& grip, Recorder* recorder);
+  HapticLoop(const Clock& clock, HapticDevice& device, const CouplingGains& gains, const Seqlock<ToolSnapshot>& tool,
+             Seqlock<GripSnapshot>& grip, Recorder* recorder);
 
   // One iteration at `now`. Returns its own duration by the clock, ns.
   std::int64_t step(MonoTime now, std::int64_t wake_late_ns, std::int64_t period_ns) noexcept;

@@ -20,8 +20,8 @@
 #include <string>
 #include <thread>
 
-#include "telemill/operator_station/snapshots.hpp"
 #include "telemill/core/spsc_ring.hpp"
+#include "telemill/operator_station/snapshots.hpp"
 
 namespace telemill {
 

@@ -34,8 +34,8 @@ std::vector<TimedPoint> load_replay(const std::filesystem::path& file);
 // stays at the last point.
 class ReplayDevice final : public HapticDevice {
  public:
-  ReplayDevice(const Clock& clock, double max_force_n, std::vector<TimedPoint> knots,
-               std::string source_name, DeviceTiming timing = {});
+  ReplayDevice(const Clock& clock, double max_force_n, std::vector<TimedPoint> knots, std::string source_name,
+               DeviceTiming timing = {});
   std::string describe() const override;
   double duration_s() const noexcept { return path_.duration_s(); }
 

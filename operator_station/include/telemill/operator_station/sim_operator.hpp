@@ -34,15 +34,15 @@ struct HandParams {
 };
 
 struct DeviceDynamicsParams {
-  double mass_kg{0.15};               // device end-point mass plus the fingers' share
-  double coulomb_friction_n{0.05};    // back-drive friction of a desktop device
-  double coulomb_v_eps_mm_s{1.0};     // friction regularization speed (avoids stick-slip chatter)
-  double viscous_n_s_per_m{0.5};      // bearing/transmission viscous loss
-  double substep_s{1e-4};             // integration step (10 per 1 kHz period)
+  double mass_kg{0.15};             // device end-point mass plus the fingers' share
+  double coulomb_friction_n{0.05};  // back-drive friction of a desktop device
+  double coulomb_v_eps_mm_s{1.0};   // friction regularization speed (avoids stick-slip chatter)
+  double viscous_n_s_per_m{0.5};    // bearing/transmission viscous loss
+  double substep_s{1e-4};           // integration step (10 per 1 kHz period)
   // Encoder resolution of the reported position (Phantom-class devices
   // resolve a few hundredths of a mm); 0 reports the exact position.
   double position_resolution_mm{0.02};
-  bool hard_stops{true};              // stop the grip at the device workspace box
+  bool hard_stops{true};  // stop the grip at the device workspace box
 };
 
 struct EnergyAudit {
@@ -78,7 +78,7 @@ class SimulatedOperatorDevice final : public HapticDevice {
   HandTrajectory path_;
   HandParams hand_;
   DeviceDynamicsParams dyn_;
-  Eigen::Vector3d x_m_{Eigen::Vector3d::Zero()};   // SI inside: metres
+  Eigen::Vector3d x_m_{Eigen::Vector3d::Zero()};  // SI inside: metres
   Eigen::Vector3d v_m_s_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d f_motor_n_{Eigen::Vector3d::Zero()};
   bool started_{false};

@@ -12,21 +12,25 @@ namespace telemill {
 
 using Xyz = std::array<double, 3>;
 
-inline Xyz xyz(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-inline Eigen::Vector3d vec(const Xyz& a) { return {a[0], a[1], a[2]}; }
+inline Xyz xyz(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+inline Eigen::Vector3d vec(const Xyz& a) {
+  return {a[0], a[1], a[2]};
+}
 
 // Written by the analysis loop, read by the haptic loop: the virtual tool
 // and the map that puts it into haptic space.
 struct ToolSnapshot {
-  Xyz p_M{};              // virtual tool tip, machine mm
-  Xyz step_M{};           // last analysis step, machine mm
-  double period_s{0.0};   // analysis period (step_M / period_s = tool velocity)
-  double scale{1.0};      // haptic mm per machine mm
-  Xyz offset_M{};         // clutch offset of the map
-  std::uint32_t flags{0}; // LimiterFlag bits
-  bool clutch{false};     // clutch engaged: no coupling force
-  bool valid{false};      // false until the analysis loop has published once
-  std::uint32_t epoch{0}; // device epoch the map was anchored for (see GripSnapshot)
+  Xyz p_M{};               // virtual tool tip, machine mm
+  Xyz step_M{};            // last analysis step, machine mm
+  double period_s{0.0};    // analysis period (step_M / period_s = tool velocity)
+  double scale{1.0};       // haptic mm per machine mm
+  Xyz offset_M{};          // clutch offset of the map
+  std::uint32_t flags{0};  // LimiterFlag bits
+  bool clutch{false};      // clutch engaged: no coupling force
+  bool valid{false};       // false until the analysis loop has published once
+  std::uint32_t epoch{0};  // device epoch the map was anchored for (see GripSnapshot)
 };
 
 // Written by the haptic loop, read by the analysis loop.
@@ -34,7 +38,7 @@ struct GripSnapshot {
   Xyz p_H{};
   Xyz v_H{};
   std::int64_t t_ns{0};
-  bool valid{false};         // false when the device read failed (the tool then holds)
+  bool valid{false};  // false when the device read failed (the tool then holds)
   std::uint8_t device_status{0};
   bool button{false};
   // +1 at every re-arm after a device fault. The haptic loop applies force
@@ -48,14 +52,14 @@ struct HapticRecord {
   std::int64_t t_ns{0};
   Xyz p_H{};
   Xyz v_H{};
-  Xyz grip_M{};   // the grip mapped to machine space
-  Xyz tool_H{};   // the virtual tool mapped to haptic space
+  Xyz grip_M{};  // the grip mapped to machine space
+  Xyz tool_H{};  // the virtual tool mapped to haptic space
   Xyz tool_M{};
   Xyz f_H{};
   std::uint32_t tool_flags{0};
   std::uint8_t device_status{0};
   bool saturated{false};
-  bool fault{false};       // force zeroed because of a device fault
+  bool fault{false};  // force zeroed because of a device fault
   std::int64_t wake_late_ns{0};
   std::int64_t period_ns{0};  // since the previous iteration started
   std::int64_t body_ns{0};
@@ -74,9 +78,9 @@ struct AnalysisRecord {
   bool clutch{false};
   bool link_up{true};
   bool grip_valid{true};
-  bool has_machine{false};      // a machine status has been received
+  bool has_machine{false};  // a machine status has been received
   std::int64_t machine_rx_ns{0};
-  Xyz machine_M{};              // machine's reported position (motor counts)
+  Xyz machine_M{};  // machine's reported position (motor counts)
   std::uint8_t machine_state{0};
   double scale{1.0};
   std::int64_t body_ns{0};
@@ -84,7 +88,7 @@ struct AnalysisRecord {
 
 // The latest machine status as the analysis loop needs it.
 struct StatusSnapshot {
-  std::uint64_t count{0};       // statuses received so far
+  std::uint64_t count{0};  // statuses received so far
   std::int64_t rx_ns{0};
   Xyz motor_M{};
   Xyz table_M{};

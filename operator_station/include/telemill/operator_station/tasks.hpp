@@ -32,8 +32,8 @@ struct Waypoint {
 
 struct TaskScript {
   std::string name;
-  std::string scene;      // the scene the task is written for
-  MachinePoint start_M{}; // where the virtual tool starts (free, inside the envelope)
+  std::string scene;       // the scene the task is written for
+  MachinePoint start_M{};  // where the virtual tool starts (free, inside the envelope)
   std::vector<Waypoint> waypoints;
 };
 
@@ -44,8 +44,8 @@ std::string default_scene_for_task(const std::string& task);
 // unknown task (and listing the known ones) or a task the scene cannot host.
 // `scale` (haptic mm per machine mm) sets how deep the hand presses: press
 // depths are chosen in haptic space, where the hand spring acts.
-TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene,
-                     const MachineProfile& machine, double scale, std::uint64_t seed);
+TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, const MachineProfile& machine,
+                     double scale, std::uint64_t seed);
 
 // Converts to a hand path: the grip starts at p0_H, which maps to start_M.
 HandTrajectory to_hand_path(const TaskScript& task, const HapticMachineMap& map, const HapticPoint& p0_H);

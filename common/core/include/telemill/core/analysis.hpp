@@ -10,16 +10,15 @@
 #include <memory>
 
 #include "telemill/core/profile.hpp"
-#include "telemill/core/stencil.hpp"
 #include "telemill/core/status.hpp"
+#include "telemill/core/stencil.hpp"
 #include "telemill/core/virtual_tool.hpp"
 
 namespace telemill {
 
 class VirtualToolModel {
  public:
-  VirtualToolModel(const MachineProfile& profile, std::shared_ptr<const Stencil> stencil,
-                   ContactModel contact);
+  VirtualToolModel(const MachineProfile& profile, std::shared_ptr<const Stencil> stencil, ContactModel contact);
 
   // One analysis period: target_M is the haptic point mapped to machine space.
   Status step(const MachinePoint& target_M, double period_s, VirtualTool& vt) const noexcept;

@@ -25,10 +25,9 @@
 // The tool body is treated as unbounded upward: the analytic scenes are lower
 // than the tool length, so that costs nothing and keeps the cores convex.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "telemill/core/scenes.hpp"
 #include "telemill/core/stencil.hpp"
@@ -43,11 +42,11 @@ inline constexpr double kProjectionMargin_mm = 1e-9;
 struct ConvexCore {
   enum class Kind : std::uint8_t { none, half_line_down, cylinder_down, box_down, disk };
   Kind kind{Kind::none};
-  Eigen::Vector3d apex{Eigen::Vector3d::Zero()};  // half line / cylinder / disk: top centre
-  double core_radius_mm{0.0};                     // cylinder and disk radius
+  Eigen::Vector3d apex{Eigen::Vector3d::Zero()};     // half line / cylinder / disk: top centre
+  double core_radius_mm{0.0};                        // cylinder and disk radius
   Eigen::Vector3d box_min{Eigen::Vector3d::Zero()};  // box: x, y bounds; z bound unused (unbounded below)
   Eigen::Vector3d box_max{Eigen::Vector3d::Zero()};  // box: top at box_max.z()
-  double rho_mm{0.0};                               // inflation radius
+  double rho_mm{0.0};                                // inflation radius
 
   // Nearest point of K to p.
   Eigen::Vector3d closest(const Eigen::Vector3d& p) const noexcept;

@@ -26,7 +26,9 @@ struct MonoTime {
 constexpr Nanos seconds_to_nanos(double s) {
   return Nanos{static_cast<std::int64_t>(s * 1e9 + (s >= 0 ? 0.5 : -0.5))};
 }
-constexpr double to_seconds(Nanos d) { return static_cast<double>(d.count()) * 1e-9; }
+constexpr double to_seconds(Nanos d) {
+  return static_cast<double>(d.count()) * 1e-9;
+}
 
 class Clock {
  public:

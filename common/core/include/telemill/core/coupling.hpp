@@ -34,7 +34,6 @@ struct CouplingOutput {
 // to force_limit_n in magnitude (direction kept). Non-finite input gives
 // non_finite_input and a zero force.
 Status coupling_force(const CouplingGains& g, const HapticPoint& p_grip_H, const HapticVec& v_grip_H,
-                      const HapticPoint& p_tool_H, const HapticVec& v_tool_H,
-                      CouplingOutput& out) noexcept;
+                      const HapticPoint& p_tool_H, const HapticVec& v_tool_H, CouplingOutput& out) noexcept;
 
 }  // namespace telemill

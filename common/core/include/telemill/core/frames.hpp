@@ -43,8 +43,14 @@ struct Vec3 {
   friend Vec3 operator*(const Vec3& a, double s) { return Vec3(Eigen::Vector3d(a.v * s)); }
   friend Vec3 operator*(double s, const Vec3& a) { return Vec3(Eigen::Vector3d(a.v * s)); }
   friend Vec3 operator/(const Vec3& a, double s) { return Vec3(Eigen::Vector3d(a.v / s)); }
-  Vec3& operator+=(const Vec3& b) { v += b.v; return *this; }
-  Vec3& operator-=(const Vec3& b) { v -= b.v; return *this; }
+  Vec3& operator+=(const Vec3& b) {
+    v += b.v;
+    return *this;
+  }
+  Vec3& operator-=(const Vec3& b) {
+    v -= b.v;
+    return *this;
+  }
   friend bool operator==(const Vec3& a, const Vec3& b) { return a.v == b.v; }
 };
 
@@ -64,16 +70,13 @@ struct Point3 {
   double operator[](int i) const { return v[i]; }
   bool all_finite() const { return v.allFinite(); }
 
-  friend Vec3<Frame> operator-(const Point3& a, const Point3& b) {
-    return Vec3<Frame>(Eigen::Vector3d(a.v - b.v));
+  friend Vec3<Frame> operator-(const Point3& a, const Point3& b) { return Vec3<Frame>(Eigen::Vector3d(a.v - b.v)); }
+  friend Point3 operator+(const Point3& a, const Vec3<Frame>& d) { return Point3(Eigen::Vector3d(a.v + d.v)); }
+  friend Point3 operator-(const Point3& a, const Vec3<Frame>& d) { return Point3(Eigen::Vector3d(a.v - d.v)); }
+  Point3& operator+=(const Vec3<Frame>& d) {
+    v += d.v;
+    return *this;
   }
-  friend Point3 operator+(const Point3& a, const Vec3<Frame>& d) {
-    return Point3(Eigen::Vector3d(a.v + d.v));
-  }
-  friend Point3 operator-(const Point3& a, const Vec3<Frame>& d) {
-    return Point3(Eigen::Vector3d(a.v - d.v));
-  }
-  Point3& operator+=(const Vec3<Frame>& d) { v += d.v; return *this; }
   friend bool operator==(const Point3& a, const Point3& b) { return a.v == b.v; }
 };
 
@@ -84,7 +87,11 @@ using MachineVec = Vec3<MachineFrame>;
 // Force on the grip, newtons, in haptic space.
 using HapticForce = Vec3<HapticFrame>;
 
-inline double distance(const MachinePoint& a, const MachinePoint& b) { return (a - b).norm(); }
-inline double distance(const HapticPoint& a, const HapticPoint& b) { return (a - b).norm(); }
+inline double distance(const MachinePoint& a, const MachinePoint& b) {
+  return (a - b).norm();
+}
+inline double distance(const HapticPoint& a, const HapticPoint& b) {
+  return (a - b).norm();
+}
 
 }  // namespace telemill

@@ -52,7 +52,7 @@ enum class Reason : std::uint8_t {
   not_accepting_motion,
   jump_at_stream_start,
   // hold / fault causes
-  stream_starved,   // next setpoint missing at its playout time
+  stream_starved,  // next setpoint missing at its playout time
   feed_hold,
   link_lost,
   drive_fault,
@@ -63,16 +63,16 @@ enum class Reason : std::uint8_t {
   wrong_state,
   // machine-site additions
   playout_overflow,  // accepted setpoint would not fit the playout buffer
-  count_  // keep last
+  count_             // keep last
 };
 constexpr std::size_t kReasonCount = static_cast<std::size_t>(Reason::count_);
 
 enum class CommandType : std::uint8_t {
   enable,
   disable,
-  home,        // zero at the reference position given in p_M (the thesis zeroes at a known reference)
-  spindle,     // on = flag, speed = value (rpm)
-  coolant,     // on = flag
+  home,     // zero at the reference position given in p_M (the thesis zeroes at a known reference)
+  spindle,  // on = flag, speed = value (rpm)
+  coolant,  // on = flag
   feed_hold,
   resume,
   reset,
@@ -104,7 +104,7 @@ struct MachineCounters {
   std::uint64_t holds{0};
   std::uint64_t steps_commanded{0};
   std::uint64_t steps_taken{0};
-  std::uint64_t steps_lost{0};  // known only to a simulator; a real open-loop drive cannot tell
+  std::uint64_t steps_lost{0};      // known only to a simulator; a real open-loop drive cannot tell
   std::uint64_t inbox_overflow{0};  // setpoints/commands dropped because the machine's inbox was full
 };
 

@@ -47,10 +47,10 @@ struct DeviceProfile {
   std::string name;
   std::string description;
   double max_force_n{0.0};
-  double max_stiffness_n_per_m{0.0};   // largest stable coupling stiffness
-  double max_damping_n_s_per_m{0.0};   // largest stable coupling damping
+  double max_stiffness_n_per_m{0.0};                      // largest stable coupling stiffness
+  double max_damping_n_s_per_m{0.0};                      // largest stable coupling damping
   Eigen::Vector3d workspace_mm{Eigen::Vector3d::Zero()};  // usable box, centred on the device origin
-  double grip_weight_n{0.0};           // buoyancy: weight of the grip to cancel
+  double grip_weight_n{0.0};                              // buoyancy: weight of the grip to cancel
 };
 
 // Parses and validates; throws ProfileError("<file>: <key>: <what is wrong>").

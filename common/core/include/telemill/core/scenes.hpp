@@ -26,12 +26,12 @@ struct ToolShape {
 struct AnalyticSceneInfo {
   std::string name;
   ToolShape tool;
-  double plane_z_mm{0.0};              // tooling-protection plane (tool tip may not go below)
+  double plane_z_mm{0.0};  // tooling-protection plane (tool tip may not go below)
   bool has_sphere{false};
   MachinePoint sphere_centre_M{};
   double sphere_radius_mm{0.0};
   bool has_wall{false};
-  MachinePoint wall_min_M{};           // thin wall as an axis-aligned box
+  MachinePoint wall_min_M{};  // thin wall as an axis-aligned box
   MachinePoint wall_max_M{};
 };
 

@@ -7,9 +7,8 @@
 // All functions are noexcept and allocation-free (they run in the analysis
 // loop and, for brake_step, in the machine site's hold logic).
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 namespace telemill {
 

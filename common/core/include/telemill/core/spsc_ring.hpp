@@ -17,8 +17,7 @@ namespace telemill {
 template <typename T>
 class SpscRing {
   // Plain records (copying one cannot fail), so push and pop cannot throw.
-  static_assert(std::is_copy_assignable_v<T> && std::is_trivially_destructible_v<T>,
-                "SpscRing holds plain records");
+  static_assert(std::is_copy_assignable_v<T> && std::is_trivially_destructible_v<T>, "SpscRing holds plain records");
 
  public:
   // capacity is rounded up to a power of two; throws when zero or absurd.
@@ -58,8 +57,7 @@ class SpscRing {
 
   // Approximate fill level (exact when called by either side while the other is idle).
   std::size_t size() const noexcept {
-    return static_cast<std::size_t>(head_.load(std::memory_order_acquire) -
-                                    tail_.load(std::memory_order_acquire));
+    return static_cast<std::size_t>(head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire));
   }
 
  private:

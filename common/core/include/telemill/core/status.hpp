@@ -10,13 +10,13 @@ namespace telemill {
 
 enum class Status : std::uint8_t {
   ok = 0,
-  non_finite_input,   // NaN or infinity in an input
-  bad_period,         // zero, negative or non-finite period
-  outside_envelope,   // a point outside the machine's envelope
-  infeasible,         // no move satisfies every constraint (the state is kept)
-  not_ready,          // called before set-up completed, or on a stopped component
-  device_fault,       // a device stopped answering or returned garbage
-  timeout,            // a deadline passed
+  non_finite_input,  // NaN or infinity in an input
+  bad_period,        // zero, negative or non-finite period
+  outside_envelope,  // a point outside the machine's envelope
+  infeasible,        // no move satisfies every constraint (the state is kept)
+  not_ready,         // called before set-up completed, or on a stopped component
+  device_fault,      // a device stopped answering or returned garbage
+  timeout,           // a deadline passed
 };
 
 constexpr std::string_view to_string(Status s) {

@@ -45,8 +45,7 @@ class EmptyStencil final : public Stencil {
  public:
   bool collides(const MachinePoint&) const noexcept override { return false; }
   bool sweep_collides(const MachinePoint&, const MachinePoint&) const noexcept override { return false; }
-  Status nearest_free(const MachinePoint&, const MachinePoint& target_M,
-                      MachinePoint& out_M) const noexcept override {
+  Status nearest_free(const MachinePoint&, const MachinePoint& target_M, MachinePoint& out_M) const noexcept override {
     out_M = target_M;
     return Status::ok;
   }

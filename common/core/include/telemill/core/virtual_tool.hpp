@@ -11,12 +11,12 @@ namespace telemill {
 
 // Which limiter shaped this step's result. Bits, so a step can be several.
 enum LimiterFlag : std::uint32_t {
-  kSpeedLimited = 1u << 0,      // the per-axis velocity limit scaled the move
-  kAccelLimited = 1u << 1,      // the per-axis acceleration limit changed the move
-  kCollision = 1u << 2,         // the stencil stopped or redirected the move
-  kEnvelopeLimited = 1u << 3,   // the machine envelope clamped the move
-  kBraking = 1u << 4,           // the stopping-distance guard chose to brake
-  kHeld = 1u << 5,              // the tool is frozen (input fault, link lost)
+  kSpeedLimited = 1u << 0,     // the per-axis velocity limit scaled the move
+  kAccelLimited = 1u << 1,     // the per-axis acceleration limit changed the move
+  kCollision = 1u << 2,        // the stencil stopped or redirected the move
+  kEnvelopeLimited = 1u << 3,  // the machine envelope clamped the move
+  kBraking = 1u << 4,          // the stopping-distance guard chose to brake
+  kHeld = 1u << 5,             // the tool is frozen (input fault, link lost)
 };
 
 enum class ContactModel : std::uint8_t {

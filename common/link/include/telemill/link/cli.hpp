@@ -13,10 +13,9 @@
 //        --reorder 1% --reorder-delay 20ms --stall-after 10s --stall-for 3s --seed 1
 //        --impair "delay=...,loss=..." (a whole spec; the single flags override it)
 
+#include <CLI/CLI.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
@@ -29,8 +28,8 @@ struct LinkFlags {
   unsigned machine_id{1};
   std::string qos, transport{"udp"}, impair;
   unsigned history{8};
-  std::string delay, jitter, jitter_dist, jitter_order, loss, burst, burst_model, reorder, reorder_delay,
-      stall_after, stall_for;
+  std::string delay, jitter, jitter_dist, jitter_order, loss, burst, burst_model, reorder, reorder_delay, stall_after,
+      stall_for;
   std::uint64_t seed{1};
   bool impairment_layer{false};
 };

@@ -20,13 +20,13 @@ namespace telemill::link {
 
 enum class WireError : std::uint8_t {
   none = 0,
-  bad_count,        // redundancy count 0 or above the array bound
-  bad_enum,         // state / reason / command type out of range
-  non_finite,       // NaN or infinity in a number
-  bad_period,       // period_ns <= 0
-  bad_order,        // sequence numbers in a batch not strictly increasing
-  negative_value,   // a value that cannot be negative (rpm, latency, depth...)
-  wrong_machine,    // machine_id other than this endpoint's
+  bad_count,       // redundancy count 0 or above the array bound
+  bad_enum,        // state / reason / command type out of range
+  non_finite,      // NaN or infinity in a number
+  bad_period,      // period_ns <= 0
+  bad_order,       // sequence numbers in a batch not strictly increasing
+  negative_value,  // a value that cannot be negative (rpm, latency, depth...)
+  wrong_machine,   // machine_id other than this endpoint's
 };
 std::string_view to_string(WireError e);
 
@@ -46,8 +46,7 @@ WireError check_batch(const telemill_idl::SetpointBatch& b, std::uint32_t expect
 
 // ---- status ----
 void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out);
-WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t expected_machine_id,
-                    MachineStatus& out);
+WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t expected_machine_id, MachineStatus& out);
 
 // ---- commands ----
 void to_wire(const Command& c, telemill_idl::CommandWire& out);

@@ -11,11 +11,11 @@
 // throws is caught.
 // Refusals are counted; the reader then simply gets no sample.
 
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
-
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "telemill_linkPubSubTypes.h"
 
@@ -29,8 +29,8 @@ class Guarded final : public Generated {
   Guarded() : expected_length_(encoded_length()) {}
 
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
-    if (payload == nullptr || data == nullptr || payload->data == nullptr ||
-        payload->length < expected_length_ || payload->length > expected_length_ + 3) {
+    if (payload == nullptr || data == nullptr || payload->data == nullptr || payload->length < expected_length_ ||
+        payload->length > expected_length_ + 3) {
       refused_.fetch_add(1, std::memory_order_relaxed);
       return false;
     }
@@ -53,9 +53,7 @@ class Guarded final : public Generated {
   }
 
   // Encapsulation header plus the CDR size of the (fixed-size) type.
-  static std::uint32_t encoded_length() {
-    return static_cast<std::uint32_t>(type::getCdrSerializedSize(type{})) + 4u;
-  }
+  static std::uint32_t encoded_length() { return static_cast<std::uint32_t>(type::getCdrSerializedSize(type{})) + 4u; }
   std::uint64_t refused() const noexcept { return refused_.load(std::memory_order_relaxed); }
 
  private:

@@ -10,6 +10,9 @@
 // before it deletes the participant: stop() joins the worker and discards the
 // queue, so no delivery ever reaches a receiver the participant freed.
 
+#include <fastdds/rtps/transport/ChainingTransport.h>
+#include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
+
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -18,9 +21,6 @@
 #include <queue>
 #include <thread>
 #include <vector>
-
-#include <fastdds/rtps/transport/ChainingTransport.h>
-#include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
 
 #include "telemill/link/impairment.hpp"
 
@@ -49,8 +49,7 @@ class LinkImpairment {
   // Called by ImpairedTransport on the transport's receive threads.
   void on_receive(eprosima::fastdds::rtps::TransportReceiverInterface* next,
                   const eprosima::fastrtps::rtps::octet* data, std::uint32_t size,
-                  const eprosima::fastrtps::rtps::Locator_t& local,
-                  const eprosima::fastrtps::rtps::Locator_t& remote);
+                  const eprosima::fastrtps::rtps::Locator_t& local, const eprosima::fastrtps::rtps::Locator_t& remote);
 
  private:
   struct Packet {
@@ -71,7 +70,7 @@ class LinkImpairment {
   const ImpairmentConfig cfg_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
-  ImpairmentModel model_;  // guarded by mu_
+  ImpairmentModel model_;                                          // guarded by mu_
   std::priority_queue<Packet, std::vector<Packet>, Later> queue_;  // guarded by mu_
   std::uint64_t order_{0};
   ImpairmentStats stats_;  // guarded by mu_
@@ -92,8 +91,7 @@ struct ImpairedTransportDescriptor : public eprosima::fastdds::rtps::ChainingTra
 
 class ImpairedTransport final : public eprosima::fastdds::rtps::ChainingTransport {
  public:
-  explicit ImpairedTransport(const ImpairedTransportDescriptor& d)
-      : ChainingTransport(d), descriptor_(d) {}
+  explicit ImpairedTransport(const ImpairedTransportDescriptor& d) : ChainingTransport(d), descriptor_(d) {}
 
   // Must return this transport's own descriptor: a null here crashes
   // participant creation in 2.9.1 (NetworkFactory::RegisterTransport).

@@ -30,21 +30,21 @@ enum class JitterOrder : std::uint8_t {
 };
 
 struct ImpairmentConfig {
-  Nanos delay{0};                  // one-way base delay
-  Nanos jitter{0};                 // spread (std dev, half-width or mean, by distribution)
+  Nanos delay{0};   // one-way base delay
+  Nanos jitter{0};  // spread (std dev, half-width or mean, by distribution)
   JitterDistribution jitter_dist{JitterDistribution::normal};
-  Nanos jitter_max{0};             // cap on |extra delay|; 0 = 10 x jitter
+  Nanos jitter_max{0};  // cap on |extra delay|; 0 = 10 x jitter
   JitterOrder order{JitterOrder::fifo};
-  double loss{0.0};                // long-run fraction of packets lost, [0, 1)
-  double burst_len{1.0};           // mean packets per loss event (1 = independent losses)
+  double loss{0.0};       // long-run fraction of packets lost, [0, 1)
+  double burst_len{1.0};  // mean packets per loss event (1 = independent losses)
   BurstModel burst_model{BurstModel::fixed};
-  double reorder{0.0};             // probability that a packet is held back by reorder_delay
+  double reorder{0.0};  // probability that a packet is held back by reorder_delay
   Nanos reorder_delay{Nanos{5'000'000}};
-  Nanos stall_after{Nanos{-1}};    // a whole-link stall (everything dropped) from this time...
-  Nanos stall_for{0};              // ...for this long, times since the layer started; -1 = none
+  Nanos stall_after{Nanos{-1}};  // a whole-link stall (everything dropped) from this time...
+  Nanos stall_for{0};            // ...for this long, times since the layer started; -1 = none
   std::uint64_t seed{1};
   std::uint32_t max_queued_packets{200'000};  // beyond this, packets are dropped and counted
-  bool realtime_worker{true};      // try SCHED_FIFO 1 for the delivery worker (falls back quietly)
+  bool realtime_worker{true};                 // try SCHED_FIFO 1 for the delivery worker (falls back quietly)
 
   // True when any setting changes a packet's fate.
   bool active() const;
@@ -84,7 +84,7 @@ struct PacketFate {
   bool drop{false};
   bool reordered{false};  // held back by reorder_delay
   enum class Why : std::uint8_t { none, random, burst, stall } why{Why::none};
-  MonoTime due{};         // when to deliver (not meaningful when dropped)
+  MonoTime due{};  // when to deliver (not meaningful when dropped)
 };
 
 // Small, portable PRNG (splitmix64 seeding + xoshiro256**): the same seed gives
@@ -121,8 +121,8 @@ class ImpairmentModel {
   MonoTime start_;
   Rng rng_;
   std::int64_t cap_ns_{0};
-  double burst_start_p_{0.0};   // fixed: probability a burst starts at a good packet
-  double p_good_to_bad_{0.0};   // gilbert
+  double burst_start_p_{0.0};  // fixed: probability a burst starts at a good packet
+  double p_good_to_bad_{0.0};  // gilbert
   double p_bad_to_good_{1.0};
   bool bad_{false};
   std::uint32_t burst_left_{0};

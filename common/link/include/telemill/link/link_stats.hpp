@@ -9,41 +9,41 @@ namespace telemill::link {
 // A plain copy of the counters (what stats() returns).
 struct LinkStats {
   // station side
-  std::uint64_t setpoints_sent{0};        // handed to DDS in a sample
+  std::uint64_t setpoints_sent{0};           // handed to DDS in a sample
   std::uint64_t setpoints_dropped_local{0};  // send_setpoint found the hand-off queue full
   std::uint64_t setpoints_refused_local{0};  // send_setpoint got another machine's setpoint
-  std::uint64_t batches_repeated{0};      // the last sample written again (repeat_last_batch)
+  std::uint64_t batches_repeated{0};         // the last sample written again (repeat_last_batch)
   std::uint64_t commands_sent{0};
-  std::uint64_t commands_unmatched{0};    // sent while no machine site was matched (lost)
+  std::uint64_t commands_unmatched{0};  // sent while no machine site was matched (lost)
   std::uint64_t status_received{0};
   std::uint64_t acks_received{0};
   // machine side
   std::uint64_t batches_received{0};
-  std::uint64_t setpoints_delivered{0};   // handed to the inbox (in order, no duplicate)
-  std::uint64_t setpoints_recovered{0};   // of which came from the redundancy history
-  std::uint64_t setpoints_duplicate{0};   // seen again in a later sample, not re-delivered
-  std::uint64_t setpoints_missing{0};     // sequence numbers skipped (lost beyond N-1)
+  std::uint64_t setpoints_delivered{0};  // handed to the inbox (in order, no duplicate)
+  std::uint64_t setpoints_recovered{0};  // of which came from the redundancy history
+  std::uint64_t setpoints_duplicate{0};  // seen again in a later sample, not re-delivered
+  std::uint64_t setpoints_missing{0};    // sequence numbers skipped (lost beyond N-1)
   std::uint64_t status_sent{0};
   std::uint64_t status_dropped_local{0};
   std::uint64_t acks_sent{0};
   std::uint64_t acks_dropped_local{0};
   std::uint64_t commands_received{0};
   // both
-  std::uint64_t samples_invalid{0};       // decoded but failed validation (never delivered)
-  std::uint64_t samples_wrong_machine{0}; // another machine's id (never delivered)
-  std::uint64_t payloads_refused{0};      // could not be decoded at all
+  std::uint64_t samples_invalid{0};        // decoded but failed validation (never delivered)
+  std::uint64_t samples_wrong_machine{0};  // another machine's id (never delivered)
+  std::uint64_t payloads_refused{0};       // could not be decoded at all
   std::uint64_t heartbeats_sent{0};
   std::uint64_t heartbeats_received{0};
   std::uint64_t heartbeat_deadline_missed{0};  // reader side: a peer's heartbeat was late
-  std::uint64_t peer_lost{0};             // alive -> lost transitions reported
-  std::uint64_t peer_restarts{0};         // heartbeat incarnation changed
+  std::uint64_t peer_lost{0};                  // alive -> lost transitions reported
+  std::uint64_t peer_restarts{0};              // heartbeat incarnation changed
 };
 
 // The live counters behind LinkStats.
 struct LinkCounters {
   std::atomic<std::uint64_t> setpoints_sent{0}, setpoints_dropped_local{0}, setpoints_refused_local{0},
-      batches_repeated{0}, commands_sent{0}, commands_unmatched{0}, status_received{0}, acks_received{0}, batches_received{0},
-      setpoints_delivered{0}, setpoints_recovered{0}, setpoints_duplicate{0}, setpoints_missing{0},
+      batches_repeated{0}, commands_sent{0}, commands_unmatched{0}, status_received{0}, acks_received{0},
+      batches_received{0}, setpoints_delivered{0}, setpoints_recovered{0}, setpoints_duplicate{0}, setpoints_missing{0},
       status_sent{0}, status_dropped_local{0}, acks_sent{0}, acks_dropped_local{0}, commands_received{0},
       samples_invalid{0}, samples_wrong_machine{0}, heartbeats_sent{0}, heartbeats_received{0},
       heartbeat_deadline_missed{0}, peer_lost{0}, peer_restarts{0};

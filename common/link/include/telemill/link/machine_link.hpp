@@ -27,8 +27,6 @@
 
 namespace telemill::link {
 
-
-
 // One setpoint as the link received it, with same-host time stamps
 // (CLOCK_MONOTONIC of both processes) for latency measurement.
 struct SetpointReceipt {

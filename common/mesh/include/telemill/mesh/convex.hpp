@@ -9,11 +9,10 @@
 // So one support function serves all three, and distances are exact for all
 // three (within the GJK tolerance, 1e-9 mm).
 
-#include <array>
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
+#include <cmath>
 
 namespace telemill::mesh {
 
@@ -56,8 +55,8 @@ struct PointHull {
 };
 
 struct GjkResult {
-  double distance{0.0};        // between the core and the hull (margin not subtracted)
-  Eigen::Vector3d on_core{};   // closest points (meaningful when distance > 0)
+  double distance{0.0};       // between the core and the hull (margin not subtracted)
+  Eigen::Vector3d on_core{};  // closest points (meaningful when distance > 0)
   Eigen::Vector3d on_hull{};
   Eigen::Vector3d separation{};  // on_core - on_hull, from the simplex itself (the contact normal's direction)
 };
@@ -127,7 +126,8 @@ inline bool closest_on_simplex(std::array<Eigen::Vector3d, 4>& w, std::array<Eig
       lam[static_cast<std::size_t>(m)] = 1.0 - sum;
     }
     Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    for (int j = 0; j < k; ++j) x += lam[static_cast<std::size_t>(j)] * w[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])];
+    for (int j = 0; j < k; ++j)
+      x += lam[static_cast<std::size_t>(j)] * w[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])];
     const double d2 = x.squaredNorm();
     if (d2 < best) {
       best = d2;

@@ -45,11 +45,11 @@ struct Placement {
 };
 
 struct BodySpec {
-  std::string label;              // "part 1", "fixture 2", for messages
+  std::string label;  // "part 1", "fixture 2", for messages
   bool is_box{false};
   Eigen::Vector3d box_min_mm{Eigen::Vector3d::Zero()};
   Eigen::Vector3d box_max_mm{Eigen::Vector3d::Zero()};
-  std::filesystem::path file;     // STL, resolved against the scene file's folder
+  std::filesystem::path file;  // STL, resolved against the scene file's folder
   Placement placement;
 };
 
@@ -68,7 +68,7 @@ SceneSpec parse_scene(std::string_view toml_text, const std::string& source_name
 struct MeshScene {
   std::string name;
   ToolShape tool;
-  double plane_z_mm{0.0};  // machine coordinates
+  double plane_z_mm{0.0};            // machine coordinates
   std::vector<TriangleMesh> bodies;  // placed, machine coordinates
   std::vector<std::string> body_labels;
   std::shared_ptr<const MeshStencil> stencil;

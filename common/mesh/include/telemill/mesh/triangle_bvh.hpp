@@ -5,11 +5,10 @@
 // ball), whose exact distance to a box is two lines, so pruning is exact and
 // cheap, and the traversal stops as soon as a boolean question is answered.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "telemill/mesh/triangle_mesh.hpp"
 
@@ -35,9 +34,7 @@ class TriangleBvh {
   const std::vector<Triangle>& triangles() const { return tris_; }
   const std::vector<BvhNode>& nodes() const { return nodes_; }
   bool empty() const { return tris_.empty(); }
-  std::size_t memory_bytes() const {
-    return tris_.capacity() * sizeof(Triangle) + nodes_.capacity() * sizeof(BvhNode);
-  }
+  std::size_t memory_bytes() const { return tris_.capacity() * sizeof(Triangle) + nodes_.capacity() * sizeof(BvhNode); }
 
   // Visits every leaf whose box `prune(lo, hi)` does not reject, calling
   // leaf(triangle) for its triangles; leaf returning true stops the walk.

@@ -4,6 +4,8 @@
 // or non-finite triangles. Loading happens once at set-up; every fault throws
 // MeshError naming the file, the fault and the triangle or edge.
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -11,9 +13,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace telemill::mesh {
 
@@ -24,7 +23,7 @@ class MeshError : public std::runtime_error {
 
 // An indexed mesh: vertices welded (identical coordinates share an index).
 struct TriangleMesh {
-  std::vector<Eigen::Vector3d> vertices;           // mm
+  std::vector<Eigen::Vector3d> vertices;                // mm
   std::vector<std::array<std::uint32_t, 3>> triangles;  // counter-clockwise seen from outside
 
   std::size_t size() const { return triangles.size(); }

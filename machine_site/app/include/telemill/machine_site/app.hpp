@@ -35,9 +35,9 @@ class CycleHook {
 
 struct LoopStats {
   std::uint64_t cycles{0};
-  std::uint64_t overruns{0};       // cycles that started a full period late (deadlines skipped)
-  std::int64_t max_late_ns{0};     // worst start lateness against the deadline
-  std::int64_t max_cycle_ns{0};    // worst cycle duration (clock time)
+  std::uint64_t overruns{0};     // cycles that started a full period late (deadlines skipped)
+  std::int64_t max_late_ns{0};   // worst start lateness against the deadline
+  std::int64_t max_cycle_ns{0};  // worst cycle duration (clock time)
   std::uint64_t drive_failures{0};
   std::uint64_t stall_catchups{0};  // late cycles after which the core slewed back to the path
 };

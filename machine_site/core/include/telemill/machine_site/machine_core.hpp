@@ -116,7 +116,7 @@ class MachineCore final : public MachineInbox {
   Trajectory traj_;
   BacklashCompensator backlash_;
   StallCatchUp catchup_;
-  bool had_output_{false};        // the previous cycle wrote targets
+  bool had_output_{false};          // the previous cycle wrote targets
   std::int64_t last_target_ns_{0};  // and when they were due
   std::uint64_t stall_resyncs_{0};
   DriveFeedback fb_{};
@@ -130,8 +130,8 @@ class MachineCore final : public MachineInbox {
   bool coolant_on_{false};
   double spindle_rpm_{0.0};
   double latency_s_{0.0};
-  double max_tracking_error_mm_{0.0};                // outside backlash take-ups
-  double max_tracking_error_incl_takeup_mm_{0.0};     // everywhere
+  double max_tracking_error_mm_{0.0};              // outside backlash take-ups
+  double max_tracking_error_incl_takeup_mm_{0.0};  // everywhere
   static constexpr Nanos kTakeupSettle{5'000'000};
   MonoTime last_takeup_{INT64_MIN / 2};
   MachinePoint c_at_now_M_{};  // path position computed last cycle for this cycle's time

@@ -8,7 +8,6 @@
 
 namespace telemill::machine_site {
 
-void slew_toward(double target, double v_max, double a_max, double dt_s, double& x,
-                 double& v) noexcept;
+void slew_toward(double target, double v_max, double a_max, double dt_s, double& x, double& v) noexcept;
 
 }  // namespace telemill::machine_site

@@ -21,10 +21,9 @@
 // The path is also clamped to the envelope (last resort). Everything is
 // closed-form per segment and allocation-free.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "telemill/core/frames.hpp"
 #include "telemill/machine_site/playout.hpp"
@@ -80,17 +79,17 @@ class Trajectory {
   std::array<double, 3> max_;
   TrajectoryMode mode_{TrajectoryMode::idle};
   TrajectorySample cur_{};
-  PlayoutEntry seg_a_{};       // segment start (last reached entry)
-  MachineVec seg_v_M_{};       // velocity of the segment that ended at seg_a_
-  MachineVec seg_step_M_{};    // displacement of that segment (the last executed step)
+  PlayoutEntry seg_a_{};     // segment start (last reached entry)
+  MachineVec seg_v_M_{};     // velocity of the segment that ended at seg_a_
+  MachineVec seg_step_M_{};  // displacement of that segment (the last executed step)
   std::int64_t t_ns_{0};
   bool first_reached_{false};
-  std::int64_t period_ns_{0};           // the stream's period T
+  std::int64_t period_ns_{0};                              // the stream's period T
   Eigen::Vector3d max_dstep_mm_{Eigen::Vector3d::Zero()};  // a_max T^2 (shrunk), per axis
   // hold
   bool hold_finishing_{false};  // still on the segment seg_a_ -> hold_b_
   PlayoutEntry hold_b_{};
-  std::int64_t brake_t0_ns_{0};         // start time of the current braking step
+  std::int64_t brake_t0_ns_{0};                            // start time of the current braking step
   Eigen::Vector3d brake_p0_M_{Eigen::Vector3d::Zero()};    // its start knot
   Eigen::Vector3d brake_step_M_{Eigen::Vector3d::Zero()};  // its displacement over T
 };

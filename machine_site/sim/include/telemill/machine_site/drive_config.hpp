@@ -30,9 +30,9 @@ struct StepperAxisParams {
   // mechanics
   double lead_mm{0.0};
   double moving_mass_kg{0.0};
-  double friction_n{0.0};       // Coulomb friction of the slide (gibs, nut)
+  double friction_n{0.0};  // Coulomb friction of the slide (gibs, nut)
   double screw_efficiency{1.0};
-  double backlash_mm{0.0};      // the real gap between screw and nut
+  double backlash_mm{0.0};  // the real gap between screw and nut
 
   double steps_per_mm() const { return static_cast<double>(full_steps_per_rev * microsteps) / lead_mm; }
 };

@@ -102,7 +102,7 @@ class StepperAxisSim {
   double sched_t0_s_{0.0};
   double sched_t1_s_{0.0};
   double field_rate_{0.0};  // microsteps per second
-  bool powered_{false};  // drives start off (DISABLED)
+  bool powered_{false};     // drives start off (DISABLED)
 
   // physics state
   double q_{0.0};     // rotor, microsteps

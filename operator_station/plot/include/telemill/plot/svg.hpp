@@ -13,7 +13,7 @@ struct Series {
   std::vector<double> x, y;
   std::string colour{"#1f77b4"};
   double width{1.5};
-  std::string dash;   // SVG stroke-dasharray, empty = solid
+  std::string dash;  // SVG stroke-dasharray, empty = solid
   std::string label;
   bool markers{false};  // small dots at the points
 };
@@ -34,15 +34,27 @@ class Chart {
   void circle(double cx, double cy, double r, std::string colour, std::string label);
   void bands(std::vector<Band> rows) { bands_ = std::move(rows); }
   void equal_aspect(bool on) { equal_ = on; }
-  void x_range(double lo, double hi) { xr_ = {lo, hi}; has_xr_ = true; }
-  void y_range(double lo, double hi) { yr_ = {lo, hi}; has_yr_ = true; }
+  void x_range(double lo, double hi) {
+    xr_ = {lo, hi};
+    has_xr_ = true;
+  }
+  void y_range(double lo, double hi) {
+    yr_ = {lo, hi};
+    has_yr_ = true;
+  }
 
   // SVG elements drawing the chart into the box (x, y, w, h) of a figure.
   std::string render(double x, double y, double w, double h) const;
 
  private:
-  struct HLine { double y; std::string colour, dash, label; };
-  struct Circle { double cx, cy, r; std::string colour, label; };
+  struct HLine {
+    double y;
+    std::string colour, dash, label;
+  };
+  struct Circle {
+    double cx, cy, r;
+    std::string colour, label;
+  };
   std::string title_, x_label_, y_label_;
   std::vector<Series> series_;
   std::vector<HLine> hlines_;
@@ -55,8 +67,7 @@ class Chart {
 
 class Figure {
  public:
-  Figure(double width, double height, std::string title = {})
-      : w_(width), h_(height), title_(std::move(title)) {}
+  Figure(double width, double height, std::string title = {}) : w_(width), h_(height), title_(std::move(title)) {}
   void place(const Chart& c, double x, double y, double w, double h) { body_ += c.render(x, y, w, h); }
   void note(double x, double y, const std::string& text, double size = 11.0);
   // Throws std::runtime_error naming the file when it cannot be written.
