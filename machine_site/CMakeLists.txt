@@ -54,5 +54,5 @@ endif()
 # The executable is the only part of the machine site that sees DDS.
 add_executable(machine_site main.cpp dds_edge.cpp)
 target_include_directories(machine_site PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::link telemill::options
+target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::mesh telemill::link telemill::options
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)

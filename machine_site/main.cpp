@@ -33,6 +33,7 @@
 #include "telemill/machine_site/queued_sink.hpp"
 #include "telemill/machine_site/setpoint_csv.hpp"
 #include "telemill/machine_site/summary.hpp"
+#include "telemill/mesh/scene_file.hpp"
 
 namespace ms = telemill::machine_site;
 
@@ -158,7 +159,8 @@ int main(int argc, char** argv) {
                  "link impairment of what this side receives, e.g. delay=250ms,jitter=20ms,loss=1%");
   cli.add_option("--qos", qos_file,
                  "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
-  cli.add_option("--scene", scene, "the part, for the path monitor's stencil check (analytic scene name)");
+  cli.add_option("--scene", scene,
+                 "the part, for the path monitor's stencil check (analytic scene name, scene file or bare STL)");
   CLI11_PARSE(cli, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -182,7 +184,11 @@ int main(int argc, char** argv) {
     ms::MachineSiteApp app(profile, cfg, ms::make_backend(backend, drive, clock.now()), tee, clock);
 
     std::shared_ptr<const telemill::Stencil> stencil;
-    if (!scene.empty()) stencil = telemill::make_analytic_scene(telemill::analytic_scene_info(scene, profile));
+    if (!scene.empty()) {
+      stencil = telemill::is_scene_file(scene)
+                    ? telemill::load_scene(scene, profile)
+                    : telemill::make_analytic_scene(telemill::analytic_scene_info(scene, profile));
+    }
     ms::PathMonitor monitor(profile, profile.update_period_s(), stencil);
     spdlog::info("machine site: profile {} ({}), backend {}, drive {}, servo {} Hz, status {} Hz, latency {}",
                  profile.name, profile.description, backend, drive_path.string(), servo_rate_hz, status_rate_hz,

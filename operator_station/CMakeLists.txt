@@ -49,4 +49,4 @@ target_link_libraries(telemill-plot PRIVATE telemill::plot telemill::options)
 add_library(telemill_station_setup apps/run_setup.cpp)
 target_include_directories(telemill_station_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 target_link_libraries(telemill_station_setup PUBLIC telemill::operator_station
-  PRIVATE telemill::options nlohmann_json::nlohmann_json)
+  PRIVATE telemill::mesh telemill::options nlohmann_json::nlohmann_json)

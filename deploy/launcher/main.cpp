@@ -124,8 +124,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_option("--profile", o.profile, "machine profile: sherline-2001, hobby-router")->capture_default_str();
   cli.add_option("--device", o.device, "haptic device profile")->capture_default_str();
-  cli.add_option("--scene", o.scene,
-                 "analytic scene: plane, bump-ball, bump-flat, thin-wall (default: the task's own)");
+  cli.add_option(
+      "--scene", o.scene,
+      "plane, bump-ball, bump-flat, thin-wall, or a scene file (.toml) or bare STL part (default: the task's own)");
   cli.add_option("--contact", o.contact, "contact model: sliding or sticking")->capture_default_str();
   cli.add_option("--summary", o.summary, "write the summary as JSON to FILE");
   cli.add_option("--out", o.out, "directory for logs, the recording and pictures")->capture_default_str();

@@ -43,7 +43,9 @@ int main(int argc, char** argv) {
   cli.add_option("--task", spec.task,
                  "scripted task: trace-bump, raster, hard-push, rapid, thin-wall, random, plane-scan")
       ->capture_default_str();
-  cli.add_option("--scene", spec.scene, "analytic scene: plane, bump-ball, bump-flat, thin-wall (default: the task's)");
+  cli.add_option(
+      "--scene", spec.scene,
+      "plane, bump-ball, bump-flat, thin-wall, or a scene file (.toml) or bare STL part (default: the task's)");
   cli.add_option("--contact", contact, "contact model: sliding | sticking")->capture_default_str();
   cli.add_option("--duration", spec.duration_s, "seconds to run (0: the task's length)")->capture_default_str();
   cli.add_option("--seed", spec.seed, "seed of the random task")->capture_default_str();

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "telemill/mesh/scene_file.hpp"
 #include "telemill/operator_station/replay.hpp"
 #include "telemill/operator_station/sdk_device.hpp"
 
@@ -15,8 +16,28 @@ std::unique_ptr<StationRun> make_run(const RunSpec& spec, SetpointSink* observer
   run->machine = machine_profile_by_name(spec.machine);
   run->device = device_profile_by_name(spec.device);
   const std::string scene_name = spec.scene.empty() ? default_scene_for_task(spec.task) : spec.scene;
-  run->scene = analytic_scene_info(scene_name, run->machine);
-  run->stencil = make_analytic_scene(run->scene);
+  if (is_scene_file(scene_name)) {
+    const mesh::MeshScene ms = mesh::load_mesh_scene(scene_name, run->machine);
+    run->scene.name = ms.name;
+    run->scene.tool = ms.tool;
+    run->scene.plane_z_mm = ms.plane_z_mm;
+    run->stencil = ms.stencil;
+    // The passes cross the part (not the fixtures that hold it).
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+    for (std::size_t i = 0; i < ms.bodies.size(); ++i) {
+      if (ms.body_labels[i].rfind("part", 0) != 0) continue;
+      lo = lo.cwiseMin(ms.bodies[i].min_corner());
+      hi = hi.cwiseMax(ms.bodies[i].max_corner());
+    }
+    if (!(lo.array() <= hi.array()).all())
+      throw ConfigError("scene " + scene_name + ": no part to lay the task out on");
+    run->task_scene =
+        probed_task_scene(ms.name, ms.tool, ms.plane_z_mm, MachinePoint(lo), MachinePoint(hi), *run->stencil);
+  } else {
+    run->scene = analytic_scene_info(scene_name, run->machine);
+    run->stencil = make_analytic_scene(run->scene);
+    run->task_scene = task_scene(run->scene);
+  }
 
   StationConfig cfg;
   cfg.machine = run->machine;
@@ -33,7 +54,7 @@ std::unique_ptr<StationRun> make_run(const RunSpec& spec, SetpointSink* observer
   cfg.anchor_on_first_status = spec.anchor_on_first_status;
   cfg.validate();  // before the task uses the scale
 
-  run->task = make_task(spec.task, run->scene, run->machine, cfg.effective_scale(), spec.seed);
+  run->task = make_task(spec.task, run->task_scene, run->machine, cfg.effective_scale(), spec.seed);
   if (!(std::isfinite(spec.duration_s) && spec.duration_s >= 0.0)) {
     throw ConfigError("duration_s: " + std::to_string(spec.duration_s) + ": must be finite and >= 0");
   }

@@ -25,7 +25,7 @@ struct RunSpec {
   std::string replay_file;          // backend replay
   std::string sdk_name{"default"};  // backend sdk
   std::string task{"trace-bump"};
-  std::string scene;  // empty: the task's own scene
+  std::string scene;  // empty: the task's own scene; an analytic scene name, or a scene file / bare STL
   ContactModel contact{ContactModel::sliding};
   double duration_s{0.0};  // 0: the task's length
   std::uint64_t seed{1};
@@ -76,8 +76,9 @@ struct StationRun {
   RunSpec spec;
   MachineProfile machine;
   DeviceProfile device;
-  AnalyticSceneInfo scene;
+  AnalyticSceneInfo scene;  // for a mesh scene: its name, tool and plane only
   std::shared_ptr<const Stencil> stencil;
+  TaskScene task_scene;  // what the task was laid out on (refers to *stencil)
   TaskScript task;
   double duration_s{0.0};
   bool path_fits_workspace{true};

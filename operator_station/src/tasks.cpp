@@ -25,17 +25,20 @@ struct Geometry {
   double press_M;  // light press depth, machine mm
 };
 
-Geometry geometry(const AnalyticSceneInfo& s, const MachineProfile& m, double scale) {
+Geometry geometry(const TaskScene& s, const MachineProfile& m, double scale) {
   Geometry g{};
   const MachinePoint lo = m.envelope_min_M();
   const MachinePoint hi = m.envelope_max_M();
   g.zp = s.plane_z_mm;
   g.v = m.max_speed_mm_s().minCoeff() * 0.8;
   g.press_M = kLightPressH_mm / scale;
-  if (s.has_sphere) {
-    g.c = MachinePoint(s.sphere_centre_M.x(), s.sphere_centre_M.y(), g.zp);
-    g.z_top = s.sphere_centre_M.z() + s.sphere_radius_mm;
-    g.half = s.sphere_radius_mm + s.tool.radius_mm + 0.3 * s.sphere_radius_mm;
+  if (s.has_part) {
+    const double half_x = 0.5 * (s.part_max_M.x() - s.part_min_M.x());
+    g.c = MachinePoint(0.5 * (s.part_min_M.x() + s.part_max_M.x()), 0.5 * (s.part_min_M.y() + s.part_max_M.y()), g.zp);
+    g.z_top = s.part_max_M.z();
+    g.half = half_x + s.tool.radius_mm + 0.3 * half_x;
+    // A part wider than the travel: the passes cover what the machine can reach.
+    g.half = std::min({g.half, g.c.x() - lo.x() - 1.5, hi.x() - g.c.x() - 1.5});
   } else {
     g.c = MachinePoint(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), g.zp);
     g.z_top = g.zp;
@@ -54,11 +57,11 @@ Waypoint wp(double x, double y, double z, double speed, double dwell = 0.0) {
   return Waypoint{MachinePoint(x, y, z), speed, dwell};
 }
 
-// Height of the tool tip resting on the scene at (x, y): the plane, or the
-// top of the sphere as the tip of a ball cutter of radius rt sees it. A
-// scripted operator follows this (pressing a little below it), as a person
-// tracing the bump does by feel.
-double surface_tip_z(const AnalyticSceneInfo& s, double x, double y) {
+// Height of the tool tip resting on the analytic scene at (x, y): the
+// plane, or the top of the sphere as the tip of a ball cutter of radius rt
+// sees it. A scripted operator follows this (pressing a little below it), as
+// a person tracing the bump does by feel.
+double analytic_tip_z(const AnalyticSceneInfo& s, double x, double y) {
   double z = s.plane_z_mm;
   if (s.has_sphere) {
     const double rr = s.sphere_radius_mm + s.tool.radius_mm;
@@ -70,12 +73,12 @@ double surface_tip_z(const AnalyticSceneInfo& s, double x, double y) {
 }
 
 // Waypoints from (xa, y) to (xb, y) following the surface `press` below it.
-void follow(std::vector<Waypoint>& out, const AnalyticSceneInfo& s, double xa, double xb, double y, double press,
+void follow(std::vector<Waypoint>& out, const TaskScene& s, double xa, double xb, double y, double press,
             double speed) {
   constexpr int kSteps = 48;
   for (int i = 1; i <= kSteps; ++i) {
     const double x = xa + (xb - xa) * i / kSteps;
-    out.push_back(Waypoint{MachinePoint(x, y, surface_tip_z(s, x, y) - press), speed, 0.0});
+    out.push_back(Waypoint{MachinePoint(x, y, s.rest_tip_z_mm(x, y) - press), speed, 0.0});
   }
 }
 
@@ -85,6 +88,53 @@ double uniform01(std::mt19937_64& rng) {
 }
 
 }  // namespace
+
+TaskScene task_scene(const AnalyticSceneInfo& scene) {
+  TaskScene t;
+  t.name = scene.name;
+  t.tool = scene.tool;
+  t.plane_z_mm = scene.plane_z_mm;
+  if (scene.has_sphere) {
+    const Eigen::Vector3d r = Eigen::Vector3d::Constant(scene.sphere_radius_mm);
+    t.has_part = true;
+    t.part_min_M = MachinePoint(scene.sphere_centre_M.v - r);
+    t.part_max_M = MachinePoint(scene.sphere_centre_M.v + r);
+  }
+  t.has_wall = scene.has_wall;
+  t.wall_min_M = scene.wall_min_M;
+  t.wall_max_M = scene.wall_max_M;
+  t.rest_tip_z_mm = [scene](double x, double y) { return analytic_tip_z(scene, x, y); };
+  return t;
+}
+
+TaskScene probed_task_scene(std::string name, const ToolShape& tool, double plane_z_mm, const MachinePoint& part_min_M,
+                            const MachinePoint& part_max_M, const Stencil& stencil) {
+  TaskScene t;
+  t.name = std::move(name);
+  t.tool = tool;
+  t.plane_z_mm = plane_z_mm;
+  t.has_part = true;
+  t.part_min_M = part_min_M;
+  t.part_max_M = part_max_M;
+  const double z_free = part_max_M.z() + 1.0;  // above every body of the part
+  t.rest_tip_z_mm = [&stencil, plane_z_mm, z_free](double x, double y) {
+    double lo = plane_z_mm + 1e-3;
+    if (!stencil.collides(MachinePoint(x, y, lo))) return plane_z_mm;
+    double hi = z_free;
+    if (stencil.collides(MachinePoint(x, y, hi))) return hi;  // something above the part: stay at the top
+    while (hi - lo > 1e-3) {
+      const double mid = 0.5 * (lo + hi);
+      (stencil.collides(MachinePoint(x, y, mid)) ? lo : hi) = mid;
+    }
+    return hi;
+  };
+  return t;
+}
+
+TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, const MachineProfile& machine,
+                     double scale, std::uint64_t seed) {
+  return make_task(name, task_scene(scene), machine, scale, seed);
+}
 
 std::vector<std::string> task_names() {
   return {"trace-bump", "raster", "hard-push", "rapid", "thin-wall", "random", "plane-scan"};
@@ -96,8 +146,8 @@ std::string default_scene_for_task(const std::string& task) {
   return "bump-ball";
 }
 
-TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, const MachineProfile& machine,
-                     double scale, std::uint64_t seed) {
+TaskScript make_task(const std::string& name, const TaskScene& scene, const MachineProfile& machine, double scale,
+                     std::uint64_t seed) {
   if (!std::isfinite(scale) || scale <= 0.0) throw std::invalid_argument("task: scale must be finite and > 0");
   const Geometry g = geometry(scene, machine, scale);
   TaskScript t;
@@ -118,7 +168,7 @@ TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, co
     t.waypoints = {wp(x0, y, z_press, g.v, 0.5), wp(x1, y, z_press, g.v, 0.2), wp(x0, y, z_press, g.v, 0.5),
                    wp(x0, y, g.z_above, g.v, 1.0)};
   } else if (name == "raster") {
-    const double span_y = scene.has_sphere ? 0.8 * scene.sphere_radius_mm : 0.5 * g.half;
+    const double span_y = scene.has_part ? 0.4 * (scene.part_max_M.y() - scene.part_min_M.y()) : 0.5 * g.half;
     const int rows = 4;
     t.start_M = MachinePoint(x0, y - span_y, g.z_above);
     t.waypoints.push_back(wp(x0, y - span_y, z_press, g.v, 0.3));
@@ -131,7 +181,7 @@ TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, co
     }
     t.waypoints.push_back(wp(t.waypoints.back().p_M.x(), t.waypoints.back().p_M.y(), g.z_above, g.v, 1.0));
   } else if (name == "hard-push") {
-    const double xp = scene.has_sphere ? x0 - 1.0 : g.c.x();
+    const double xp = scene.has_part ? x0 - 1.0 : g.c.x();
     t.start_M = MachinePoint(xp, y, g.z_above);
     t.waypoints = {wp(xp, y, g.zp - kHardPushH_mm / scale, g.v, 2.0), wp(xp, y, g.z_above, g.v, 1.0)};
   } else if (name == "rapid") {
@@ -142,18 +192,20 @@ TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, co
                    wp(g.c.x() - h, y + 0.5 * h, g.z_above, fast), wp(g.c.x() - h, y - 0.5 * h, g.zp, fast),
                    wp(g.c.x() + h, y - 0.5 * h, g.zp - g.press_M, fast, 4.0)};
   } else if (name == "thin-wall") {
-    if (!scene.has_wall) {
-      throw std::invalid_argument("task thin-wall needs a scene with a wall (scene 'thin-wall'), not '" + scene.name +
-                                  "'");
+    // Against the wall, or on a part without one against the side of the part.
+    if (!scene.has_wall && !scene.has_part) {
+      throw std::invalid_argument("task thin-wall needs a scene with a wall or a part, not '" + scene.name + "'");
     }
-    const Eigen::Vector3d lo = scene.wall_min_M.v;
-    const Eigen::Vector3d hi = scene.wall_max_M.v;
+    const Eigen::Vector3d lo = scene.has_wall ? scene.wall_min_M.v : scene.part_min_M.v;
+    const Eigen::Vector3d hi = scene.has_wall ? scene.wall_max_M.v : scene.part_max_M.v;
     const Eigen::Vector3d size = hi - lo;
-    const int n = size.x() <= size.y() ? 0 : 1;  // the wall's normal: its thin horizontal axis
-    const int a = 1 - n;                         // along the wall
+    // The wall's normal is its thin horizontal axis. A part is pushed from
+    // -X, 1 mm below its top, clear of the fixtures that hold it lower down.
+    const int n = scene.has_wall ? (size.x() <= size.y() ? 0 : 1) : 0;
+    const int a = 1 - n;  // along the wall
     const double mid_n = 0.5 * (lo[n] + hi[n]);
     const double off = 0.5 * size[n] + scene.tool.radius_mm + 2.0;
-    const double z = g.zp + 0.5 * (std::min(hi.z(), g.z_above) - g.zp);
+    const double z = scene.has_wall ? g.zp + 0.5 * (std::min(hi.z(), g.z_above) - g.zp) : hi.z() - 1.0;
     auto at = [&](double along, double across, double zz) {
       Eigen::Vector3d p;
       p[a] = along;

@@ -19,6 +19,7 @@ telemill_add_gtest(test_integration_two_process
   LABELS "integration;slow"
   TIMEOUT 900
   SERIAL)
+target_compile_definitions(test_integration_two_process PRIVATE TELEMILL_CONFIG_DIR="${TELEMILL_CONFIG_DIR}")
 telemill_add_gtest(test_integration_faults
   SOURCES test_faults.cpp
   LIBS nlohmann_json::nlohmann_json telemill::machine_sim

@@ -103,5 +103,20 @@ TEST(LinkMatrix, MachineFollowsExactlyAndTheFeelIsUnchangedOnEveryLink) {
   }
 }
 
+// The demo on a mesh part, from a scene file and from a bare STL: the
+// station lays the task out on the part and remediates against its
+// triangles, the machine's path monitor checks the same file.
+TEST(MeshDemo, RunsOnASceneFileAndOnABareStlPart) {
+  int salt = 300;
+  for (const char* file : {"scenes/die-block.toml", "parts/die-block.stl"}) {
+    SCOPED_TRACE(file);
+    const std::string scene = std::string(TELEMILL_CONFIG_DIR) + "/" + file;
+    const DemoRun r = run_demo(std::string("mesh_") + (salt == 300 ? "toml" : "stl"),
+                               {"--duration", "12s", "--delay", "100ms", "--task", "raster", "--scene", scene,
+                                "--domain", std::to_string(fresh_domain(salt++))});
+    expect_clean(r);
+  }
+}
+
 }  // namespace
 }  // namespace telemill::testing

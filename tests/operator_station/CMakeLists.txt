@@ -6,6 +6,10 @@ telemill_add_gtest(test_os_primitives SOURCES test_primitives.cpp LIBS ${OS_LIBS
 telemill_add_gtest(test_os_replay SOURCES test_replay.cpp LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_closed_loop SOURCES test_closed_loop.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
   LABELS operator_station TIMEOUT 600)
+# Every task on the shipped mesh part (scene file and bare STL).
+telemill_add_gtest(test_os_mesh_tasks SOURCES test_mesh_tasks.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
+  LABELS operator_station TIMEOUT 600)
+target_compile_definitions(test_os_mesh_tasks PRIVATE TELEMILL_CONFIG_DIR="${TELEMILL_CONFIG_DIR}")
 telemill_add_gtest(test_os_contact SOURCES test_contact.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
   LABELS operator_station)
 telemill_add_gtest(test_os_determinism SOURCES test_determinism.cpp LIBS ${OS_LIBS} LABELS operator_station)

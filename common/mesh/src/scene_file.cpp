@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -287,5 +288,17 @@ MeshScene load_mesh_scene(const std::filesystem::path& file, const MachineProfil
 namespace telemill {
 std::shared_ptr<const Stencil> load_scene(const std::filesystem::path& file, const MachineProfile& profile) {
   return mesh::load_mesh_scene(file, profile).stencil;
+}
+
+bool is_scene_file(std::string_view arg) {
+  auto ends_with = [&](std::string_view ext) {
+    if (arg.size() < ext.size()) return false;
+    for (std::size_t i = 0; i < ext.size(); ++i) {
+      const char c = arg[arg.size() - ext.size() + i];
+      if (static_cast<char>(std::tolower(static_cast<unsigned char>(c))) != ext[i]) return false;
+    }
+    return true;
+  };
+  return ends_with(".toml") || ends_with(".stl");
 }
 }  // namespace telemill

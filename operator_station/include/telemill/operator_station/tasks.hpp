@@ -9,11 +9,13 @@
 //  raster      machinist's zig-zag over the scene, pressing lightly into it
 //  hard-push   drive the hand far into the plane (force saturation)
 //  rapid       moves at ~10x the machine's speed limit
-//  thin-wall   push toward, into and through the thin wall
+//  thin-wall   push toward, into and through the thin wall (on a mesh part:
+//              against the side of the part)
 //  random      seeded random waypoints, speeds and press depths
 //  plane-scan  scan along the plane pressing into it (thesis §6.2)
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,30 @@ struct TaskScript {
   std::vector<Waypoint> waypoints;
 };
 
+// What a scripted task needs of a scene: the tool, the plane, the part's
+// box (the obstacle a pass crosses), a thin wall if there is one, and the
+// height at which the tool tip rests on the scene at (x, y). Built from an
+// analytic scene or probed from any stencil (a mesh part).
+struct TaskScene {
+  std::string name;
+  ToolShape tool;
+  double plane_z_mm{0.0};
+  bool has_part{false};
+  MachinePoint part_min_M{};
+  MachinePoint part_max_M{};
+  bool has_wall{false};
+  MachinePoint wall_min_M{};
+  MachinePoint wall_max_M{};
+  std::function<double(double x_mm, double y_mm)> rest_tip_z_mm;
+};
+
+TaskScene task_scene(const AnalyticSceneInfo& scene);
+// For a stencil known only through its queries: the tip's resting height is
+// found by bisection on collides() from above the part box down to the plane
+// (the first contact seen from above, to 1 um). The stencil must outlive it.
+TaskScene probed_task_scene(std::string name, const ToolShape& tool, double plane_z_mm, const MachinePoint& part_min_M,
+                            const MachinePoint& part_max_M, const Stencil& stencil);
+
 std::vector<std::string> task_names();
 // The scene a task is written for ("bump-ball" for trace-bump, ...).
 std::string default_scene_for_task(const std::string& task);
@@ -44,6 +70,8 @@ std::string default_scene_for_task(const std::string& task);
 // unknown task (and listing the known ones) or a task the scene cannot host.
 // `scale` (haptic mm per machine mm) sets how deep the hand presses: press
 // depths are chosen in haptic space, where the hand spring acts.
+TaskScript make_task(const std::string& name, const TaskScene& scene, const MachineProfile& machine, double scale,
+                     std::uint64_t seed);
 TaskScript make_task(const std::string& name, const AnalyticSceneInfo& scene, const MachineProfile& machine,
                      double scale, std::uint64_t seed);
 

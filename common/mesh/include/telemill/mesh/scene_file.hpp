@@ -93,4 +93,7 @@ namespace telemill {
 // The operator station's --scene: a scene file or a bare STL. Throws
 // std::runtime_error (SceneError or MeshError) naming the file and the fault.
 std::shared_ptr<const Stencil> load_scene(const std::filesystem::path& file, const MachineProfile& profile);
+// True when a --scene argument names a file (it ends in .toml or .stl, in any
+// case) rather than an analytic scene.
+bool is_scene_file(std::string_view arg);
 }  // namespace telemill
