@@ -288,6 +288,11 @@ int main(int argc, char** argv) {
         telemill::to_string(fin.state), telemill::to_string(fin.reason), fin.counters.executed,
         fin.counters.rejected_total, fin.counters.holds, fin.counters.steps_commanded, fin.counters.steps_lost,
         fin.max_tracking_error_mm, loop.cycles, loop.overruns, static_cast<double>(loop.max_late_ns) * 1e-3);
+    const auto* sim = dynamic_cast<const ms::SimMillBackend*>(&app.backend());
+    if (sim != nullptr) {
+      const std::string slips = ms::sim_slip_report(*sim);
+      if (!slips.empty()) spdlog::warn("simulated drive slipped:\n{}", slips);
+    }
     if (!summary_file.empty()) {
       std::ofstream out(summary_file);
       if (!out) throw std::runtime_error(summary_file + ": cannot write the summary");
@@ -303,6 +308,7 @@ int main(int argc, char** argv) {
                       {"max_accel_ratio", mc.max_accel_ratio}};
       j["link"] = link_json;
       j["max_tracking_error_incl_takeup_mm"] = app.core().max_tracking_error_incl_takeup_mm();
+      if (sim != nullptr) j["sim"] = nlohmann::json::parse(ms::sim_summary_json(*sim));
       out << j.dump(2) << "\n";
     }
     return 0;

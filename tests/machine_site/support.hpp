@@ -87,6 +87,14 @@ class Harness {
     app_->step_late(now_);
     now_ = app_->next_deadline();
   }
+  // One cycle that starts `late_s` after its deadline, as a loaded host
+  // runs them (less than a period late: no deadline is missed).
+  void tick_late(double late_s) {
+    const MonoTime t = now_ + seconds_to_nanos(late_s);
+    clock_.set(t);
+    app_->step_late(t);
+    now_ = app_->next_deadline();
+  }
   void run_for(double s) {
     const MonoTime end = now_ + seconds_to_nanos(s);
     while (now_ < end) tick();

@@ -20,6 +20,7 @@ struct StallOutcome {
   double worst_excursion_mm{0.0};        // inside them
   double worst_over_allowance_mm{-1e9};  // excursion minus what the stall explains
   std::size_t setpoints{0};
+  bool slip_records_match{true};  // an axis has a first-slip record exactly when it lost steps
 };
 
 constexpr double kRecoveryS = 0.15;
@@ -97,6 +98,14 @@ StallOutcome run_with_stalls(const CoreConfig& cfg, const std::vector<double>& s
     }
   }
   out.lost = h.counters().steps_lost;
+  for (int i = 0; i < 3; ++i) {
+    const StepperAxisSim& a = h.sim().axis(i);
+    const SlipRecord& r = a.first_slip();
+    if (r.seen != (a.steps_lost() > 0)) out.slip_records_match = false;
+    // Just after a slip the field leads the rotor by about half an
+    // electrical period (2 full steps) or more.
+    if (r.seen && !(std::fabs(r.lag_full_steps) >= 1.0)) out.slip_records_match = false;
+  }
   out.executed = h.counters().executed;
   out.state = h.core().state();
   std::printf(
@@ -134,7 +143,9 @@ TEST(ServoStall, ClosingTheGapInOnePeriodLosesSteps) {
   cfg.fault_on_lost_steps = false;
   int losing = 0;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
-    if (run_with_stalls(cfg, kStalls, seed).lost > 0) ++losing;
+    const StallOutcome o = run_with_stalls(cfg, kStalls, seed);
+    if (o.lost > 0) ++losing;
+    EXPECT_TRUE(o.slip_records_match) << "seed " << seed;
   }
   EXPECT_GE(losing, 4);
 }

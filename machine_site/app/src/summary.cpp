@@ -1,6 +1,7 @@
 #include "telemill/machine_site/summary.hpp"
 
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 namespace telemill::machine_site {
 
@@ -47,6 +48,42 @@ std::string summary_json(const MachineStatus& st, const LoopStats& loop, const D
                 {"max_read_us", static_cast<double>(drive.max_read_ns) * 1e-3},
                 {"max_write_us", static_cast<double>(drive.max_write_ns) * 1e-3}};
   return j.dump(2);
+}
+
+std::string sim_summary_json(const SimMillBackend& sim) {
+  nlohmann::json axes = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) {
+    const StepperAxisSim& a = sim.axis(i);
+    nlohmann::json ax = {{"steps_lost", a.steps_lost()}, {"max_field_rate_mm_s", a.max_field_rate_mm_s()}};
+    const SlipRecord& r = a.first_slip();
+    if (r.seen) {
+      ax["first_slip"] = {{"t_s", r.t_s},
+                          {"lag_full_steps", r.lag_full_steps},
+                          {"field_rate_mm_s", r.field_rate_mm_s},
+                          {"rotor_speed_mm_s", r.rotor_speed_mm_s},
+                          {"motor_mm", r.motor_mm},
+                          {"table_mm", r.table_mm},
+                          {"schedule_target_mm", r.schedule_target_mm},
+                          {"schedule_end_s", r.schedule_end_s}};
+    }
+    axes.push_back(ax);
+  }
+  return nlohmann::json{{"axes", axes}}.dump();
+}
+
+std::string sim_slip_report(const SimMillBackend& sim) {
+  std::ostringstream out;
+  for (int i = 0; i < 3; ++i) {
+    const StepperAxisSim& a = sim.axis(i);
+    const SlipRecord& r = a.first_slip();
+    if (!r.seen) continue;
+    out << "axis " << "XYZ"[i] << " first slipped at t=" << r.t_s << " s: field lead " << r.lag_full_steps
+        << " full steps, generator " << r.field_rate_mm_s << " mm/s, rotor " << r.rotor_speed_mm_s
+        << " mm/s, motor " << r.motor_mm << " mm, table " << r.table_mm << " mm, schedule to "
+        << r.schedule_target_mm << " mm by t=" << r.schedule_end_s << " s; fastest generator rate "
+        << a.max_field_rate_mm_s() << " mm/s; " << a.steps_lost() << " steps lost\n";
+  }
+  return out.str();
 }
 
 }  // namespace telemill::machine_site

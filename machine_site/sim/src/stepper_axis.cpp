@@ -65,6 +65,7 @@ void StepperAxisSim::command(double now_s, double motor_mm, double t_end_s) noex
   sched_t1_s_ = std::max(t_end_s, now_s + 1e-9);
   field_rate_sched_ = (sched_s1_ - sched_s0_) / (sched_t1_s_ - sched_t0_s_);
   field_rate_ = field_rate_sched_;
+  max_field_rate_ = std::max(max_field_rate_, std::fabs(field_rate_sched_));
   scheduled_ = true;
 }
 
@@ -154,6 +155,17 @@ void StepperAxisSim::advance(double t_s, double dt_s) noexcept {
     const std::int64_t d = slip - slip_periods_;
     steps_lost_ += static_cast<std::uint64_t>(d < 0 ? -d : d) * static_cast<std::uint64_t>(period_usteps);
     slip_periods_ = slip;
+    if (!first_slip_.seen) {
+      first_slip_ = SlipRecord{true,
+                               t_s,
+                               lag_full_steps(),
+                               field_rate_ / spm_,
+                               w_ / spm_,
+                               motor_mm(),
+                               table_mm(),
+                               sched_s1_ / spm_ + origin_mm_,
+                               sched_t1_s_};
+    }
   }
 }
 

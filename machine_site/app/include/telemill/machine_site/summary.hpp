@@ -5,10 +5,17 @@
 
 #include "telemill/core/messages.hpp"
 #include "telemill/machine_site/app.hpp"
+#include "telemill/machine_site/sim_mill.hpp"
 
 namespace telemill::machine_site {
 
 std::string summary_json(const MachineStatus& st, const LoopStats& loop, const DriveCycleStats& drive,
                          const std::string& profile, const std::string& backend);
+
+// Per axis of the simulated mill: steps lost, the generator's fastest rate
+// and the first slip, if any (JSON).
+std::string sim_summary_json(const SimMillBackend& sim);
+// One line per axis that slipped, for the log; empty when none did.
+std::string sim_slip_report(const SimMillBackend& sim);
 
 }  // namespace telemill::machine_site

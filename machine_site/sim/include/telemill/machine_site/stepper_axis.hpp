@@ -38,6 +38,21 @@ namespace telemill::machine_site {
 // start of each setpoint segment, about dv / w_n. See docs/proxy-bound.md.
 double following_error_steps(const StepperAxisParams& p, double a_max_mm_s2, double period_s);
 
+// What the axis looked like when it first slipped, for a report that can
+// tell a field racing ahead (a generator fault) from a rotor falling behind
+// (a load it cannot carry).
+struct SlipRecord {
+  bool seen{false};
+  double t_s{0.0};
+  double lag_full_steps{0.0};     // field lead just after the slip
+  double field_rate_mm_s{0.0};    // the step generator's rate
+  double rotor_speed_mm_s{0.0};
+  double motor_mm{0.0};           // the commanded count
+  double table_mm{0.0};
+  double schedule_target_mm{0.0}; // where the current schedule ends, and when
+  double schedule_end_s{0.0};
+};
+
 class StepperAxisSim {
  public:
   // How long the generator keeps its rate after a period ends without a new
@@ -75,6 +90,9 @@ class StepperAxisSim {
   // Field lead over the rotor, in full steps (|.| > 2 means pulled out).
   double lag_full_steps() const noexcept { return (static_cast<double>(count_) - q_) / microsteps_; }
   double steps_per_mm() const noexcept { return spm_; }
+  const SlipRecord& first_slip() const noexcept { return first_slip_; }
+  // The fastest the step generator was ever scheduled to run, mm/s.
+  double max_field_rate_mm_s() const noexcept { return max_field_rate_ / spm_; }
 
  private:
   void emit_steps(double t_s) noexcept;
@@ -114,6 +132,8 @@ class StepperAxisSim {
   std::uint64_t steps_commanded_{0};
   std::uint64_t steps_lost_{0};
   std::int64_t slip_periods_{0};
+  SlipRecord first_slip_{};
+  double max_field_rate_{0.0};  // microsteps per second
 };
 
 }  // namespace telemill::machine_site

@@ -1,0 +1,94 @@
+// A hand held still is not still: the device's noise and the operator's
+// tremor reach the virtual tool, which follows them within the machine's
+// limits. Seen on the two-process demo: the tool dithered by a few
+// micrometres in X and Y on every setpoint while it descended, so the
+// backlash compensation reversed at up to 15 Hz on both axes. With the host
+// stalling the servo thread meanwhile (the stalls landing in take-ups), no
+// step may be lost and every setpoint must run.
+
+#include <cstdio>
+
+#include "support.hpp"
+
+namespace telemill::machine_site::test {
+namespace {
+
+// Feasible by construction: X and Y dither by up to `dither_mm` around the
+// start (second differences within a_max T^2), Z ramps up to `descent_mm_s`
+// and descends.
+std::vector<Setpoint> dithering_descent(const MachineProfile& p, const MachinePoint& start, double dither_mm,
+                                        double descent_mm_s, double duration_s, std::mt19937_64& rng) {
+  const double t = p.update_period_s();
+  const std::int64_t period_ns = seconds_to_nanos(t).count();
+  std::uniform_real_distribution<double> u(-dither_mm, dither_mm);
+  std::vector<Setpoint> out;
+  double z = start.z(), vz = 0.0;
+  const auto n = static_cast<std::size_t>(duration_s / t);
+  for (std::size_t k = 0; k <= n; ++k) {
+    if (k > 0) {
+      vz = std::max(-descent_mm_s, vz - p.axis[2].max_accel_mm_s2 * t);
+      z += vz * t;
+    }
+    Setpoint sp;
+    sp.machine_id = 1;
+    sp.session_id = 1;
+    sp.sequence = k + 1;
+    sp.period_ns = period_ns;
+    sp.source_time_ns = 5'000'000'000 + static_cast<std::int64_t>(k) * period_ns;
+    sp.p_M = k == 0 ? start : MachinePoint(start.x() + u(rng), start.y() + u(rng), z);
+    out.push_back(sp);
+  }
+  return out;
+}
+
+TEST(HandTremor, DitherAtRestWithServoStallsCostsNoStep) {
+  const MachineProfile profile = sherline();
+  const double a_t2 = profile.axis[0].max_accel_mm_s2 * profile.update_period_s() * profile.update_period_s();
+  const double dither_mm = 0.2 * a_t2;  // second differences up to 0.8 a_max T^2
+  ASSERT_GT(dither_mm, 1.0 / profile.axis[0].steps_per_mm) << "the dither must reverse the compensation";
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    std::mt19937_64 rng(seed);
+    Harness h(profile);
+    const MachinePoint start(1.5, 0.5, 14.0);
+    h.enable_and_home(start);
+    const std::vector<Setpoint> sps = dithering_descent(profile, start, dither_mm, 1.1, 10.0, rng);
+    const std::vector<Delivery> d = deliver(sps, h.now() + seconds_to_nanos(0.01), 0.002, rng);
+    std::uniform_real_distribution<double> u01(0.0, 1.0), stall_s(0.002, 0.011);
+    std::exponential_distribution<double> late_s(1.0 / 80e-6);
+    std::size_t next = 0;
+    std::uint64_t reversals = 0, stalls = 0;
+    for (std::size_t k = 2; k < sps.size(); ++k) {
+      for (int i = 0; i < 2; ++i) {
+        const double d0 = sps[k - 1].p_M[i] - sps[k - 2].p_M[i], d1 = sps[k].p_M[i] - sps[k - 1].p_M[i];
+        if (d0 * d1 < 0.0) ++reversals;
+      }
+    }
+    double worst_lag = 0.0;
+    while (h.now() < d.back().rx + seconds_to_nanos(1.0)) {
+      while (next < d.size() && d[next].rx <= h.now()) {
+        h.inbox().on_setpoint(d[next].sp, d[next].rx);
+        ++next;
+      }
+      bool slewing = false;
+      for (int i = 0; i < 2; ++i) slewing = slewing || h.core().backlash_slewing(i);
+      if (slewing && u01(rng) < 0.003) {
+        h.stall(stall_s(rng));  // the host stalls in the middle of a take-up
+        ++stalls;
+      } else {
+        h.tick_late(std::min(late_s(rng), 0.00095));
+      }
+      for (int i = 0; i < 3; ++i) worst_lag = std::max(worst_lag, std::fabs(h.sim().axis(i).lag_full_steps()));
+    }
+    std::printf("seed %llu: %llu reversals in X and Y, %llu stalls in take-ups, worst field lead %.2f full steps\n",
+                static_cast<unsigned long long>(seed), static_cast<unsigned long long>(reversals),
+                static_cast<unsigned long long>(stalls), worst_lag);
+    EXPECT_GT(reversals, 200u) << "seed " << seed << ": the dither did not exercise the compensation";
+    EXPECT_GT(stalls, 10u) << "seed " << seed;
+    EXPECT_EQ(h.counters().steps_lost, 0u) << "seed " << seed;
+    EXPECT_EQ(h.counters().executed, sps.size()) << "seed " << seed;
+    EXPECT_EQ(h.counters().rejected_total, 0u) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace telemill::machine_site::test
