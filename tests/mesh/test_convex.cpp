@@ -106,3 +106,58 @@ TEST(Convex, TouchingAndPiercing) {
   h.p = {Eigen::Vector3d(1.25, -1, 0), Eigen::Vector3d(1.25, 1, 0), Eigen::Vector3d(1.25, 0, 9), {}, {}, {}};
   EXPECT_NEAR(tmm::gjk_distance(flat, h).distance, 0.25, 1e-8);
 }
+
+// The Voronoi-region solver finds the closest point of random simplices:
+// never farther than the subset search (which only tries faces with the
+// newest vertex, as GJK needs), the same point whenever the face it finds has
+// that vertex, and weights that rebuild the point. Flat simplices are
+// refused (the caller then uses the subset search).
+TEST(Convex, RegionSolverMatchesSubsetSearch) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  int compared = 0, refused = 0, with_newest = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    const int n = 2 + trial % 3;
+    std::array<Eigen::Vector3d, 4> w, a, b;
+    for (std::size_t i = 0; i < 4; ++i) w[i] = a[i] = b[i] = Eigen::Vector3d::Zero();
+    for (int i = 0; i < n; ++i) {
+      w[static_cast<std::size_t>(i)] = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      a[static_cast<std::size_t>(i)] = Eigen::Vector3d::Constant(i);
+    }
+    if (trial % 17 == 0 && n >= 3) w[2] = 0.5 * (w[0] + w[1]);  // flat on purpose
+    auto w1 = w, a1 = a, b1 = b, w2 = w, a2 = a, b2 = b;
+    int n1 = n, n2 = n;
+    Eigen::Vector3d v1, v2;
+    std::array<double, 4> l1{}, l2{};
+    if (!tmm::detail::closest_on_simplex_regions(w1, a1, b1, n1, v1, l1)) {
+      ++refused;
+      continue;
+    }
+    ASSERT_TRUE(tmm::detail::closest_on_simplex(w2, a2, b2, n2, v2, l2));
+    ++compared;
+    if (n1 == 4) {  // origin inside the tetrahedron: the subset search keeps all four too
+      EXPECT_EQ(n2, 4) << "trial " << trial;
+      continue;
+    }
+    ASSERT_LE(v1.norm(), v2.norm() + 1e-9) << "trial " << trial << " n " << n;
+    bool has_newest = false;
+    for (int i = 0; i < n1; ++i) has_newest = has_newest || a1[static_cast<std::size_t>(i)].x() == n - 1;
+    if (has_newest) {
+      ASSERT_NEAR((v1 - v2).norm(), 0.0, 1e-9) << "trial " << trial << " n " << n;
+      ++with_newest;
+    }
+    // The weights rebuild the point from the kept vertices.
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    double sum = 0.0;
+    for (int i = 0; i < n1; ++i) {
+      x += l1[static_cast<std::size_t>(i)] * w1[static_cast<std::size_t>(i)];
+      sum += l1[static_cast<std::size_t>(i)];
+      EXPECT_GE(l1[static_cast<std::size_t>(i)], -1e-12);
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+    EXPECT_NEAR((x - v1).norm(), 0.0, 1e-9);
+  }
+  EXPECT_GT(compared, 190000);
+  EXPECT_GT(with_newest, 100000);
+  EXPECT_GT(refused, 0) << "the flat simplices were not refused";
+}

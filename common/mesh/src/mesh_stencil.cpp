@@ -20,18 +20,79 @@ constexpr double kContactEpsMm = 1e-12;
 double box_distance(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
   const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
-  const double gxy = std::max(0.0, std::hypot(dx, dy) - c.a);
+  // Plain square roots: the values are millimetres, far from overflow, and
+  // std::hypot's care for it cost a tenth of the whole query.
+  const double gxy = std::max(0.0, std::sqrt(dx * dx + dy * dy) - c.a);
   const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
-  return std::hypot(gxy, gz) - c.margin;
+  return std::sqrt(gxy * gxy + gz * gz) - c.margin;
+}
+
+// Distance from a point to the core (0 inside it).
+double point_core_distance(const ToolCore& c, const Eigen::Vector3d& q) {
+  const double dx = q.x() - c.axis_xy.x(), dy = q.y() - c.axis_xy.y();
+  const double h = std::max(0.0, std::sqrt(dx * dx + dy * dy) - c.a);
+  const double v = std::max({c.z0 - q.z(), 0.0, q.z() - c.z1});
+  return std::sqrt(h * h + v * v);
+}
+
+// A lower bound on the distance between the tool moving by d and a ball of
+// radius rho at centre: the ball swept back by -d is a stick, whose distance
+// to the tool is the minimum over t of the distance from centre - t d to the
+// core (a convex function of t), less rho and the margin. A swept box's own
+// box grows by |d| in every axis, so for a small box and a long move the
+// stick is far tighter: it is what keeps a diagonal or descending move from
+// testing every triangle under the tool's footprint. Golden-section search
+// to a bracket of w leaves the minimum within |d| w / 2 of the best value
+// seen (the function is |d|-Lipschitz in t), which is subtracted.
+double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& centre, const Eigen::Vector3d& d,
+                              double rho) {
+  constexpr double kInvPhi = 0.6180339887498949;
+  constexpr int kIterations = 10;
+  constexpr double kBracket = 0.008130618755783;  // kInvPhi^10
+  auto f = [&](double t) { return point_core_distance(c, centre - t * d); };
+  double lo = 0.0, hi = 1.0;
+  double t1 = hi - kInvPhi * (hi - lo), t2 = lo + kInvPhi * (hi - lo);
+  double f1 = f(t1), f2 = f(t2);
+  for (int k = 0; k < kIterations; ++k) {
+    if (f1 <= f2) {
+      hi = t2;
+      t2 = t1;
+      f2 = f1;
+      t1 = hi - kInvPhi * (hi - lo);
+      f1 = f(t1);
+    } else {
+      lo = t1;
+      t1 = t2;
+      f1 = f2;
+      t2 = lo + kInvPhi * (hi - lo);
+      f2 = f(t2);
+    }
+  }
+  const double best = std::min({f1, f2, f(0.0), f(1.0)});
+  return best - 0.5 * kBracket * d.norm() - rho - c.margin;
+}
+
+// The same bound for a box (its centre and half-diagonal).
+double swept_box_lower_bound(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                             const Eigen::Vector3d& d) {
+  return swept_ball_lower_bound(c, 0.5 * (lo + hi), d, 0.5 * (hi - lo).norm());
+}
+
+// Swept-box rejection: the box grown by the move, and, when the move is
+// long against the box, the stick bound as well.
+bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& d,
+                   double d_norm, double threshold) {
+  if (box_distance(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= threshold) return true;
+  return d_norm > 2.0 * (hi - lo).norm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
 }
 
 // The triangle's own box: an exact, cheap rejection before GJK.
 double triangle_box_distance(const ToolCore& c, const Triangle& t) {
   return box_distance(c, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c));
 }
-double swept_triangle_box_distance(const ToolCore& c, const Triangle& t, const Eigen::Vector3d& d) {
-  const Eigen::Vector3d lo = t.a.cwiseMin(t.b).cwiseMin(t.c), hi = t.a.cwiseMax(t.b).cwiseMax(t.c);
-  return box_distance(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d));
+bool swept_triangle_far(const ToolCore& c, const Triangle& t, const Eigen::Vector3d& d, double d_norm,
+                        double threshold) {
+  return swept_box_far(c, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c), d, d_norm, threshold);
 }
 
 PointHull hull_of(const Triangle& t) {
@@ -186,12 +247,11 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   const ToolCore core = tool.at(a);
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
+  const double dn = d.norm();
   return bvh_.visit(
-      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-        return box_distance(core, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= below;
-      },
+      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return swept_box_far(core, lo, hi, d, dn, below); },
       [&](const Triangle& t) {
-        return swept_triangle_box_distance(core, t, d) < below && tool_distance(core, swept_hull_of(t, d)) < below;
+        return !swept_triangle_far(core, t, d, dn, below) && tool_distance(core, swept_hull_of(t, d)) < below;
       });
 }
 
@@ -306,13 +366,22 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   // Candidates are judged with the stricter verification tool, so the
   // search never settles where the final check would refuse it.
   const ToolCore touch_a = verify_tool_.at(a);
-  bvh_.visit(
-      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-        return box_distance(touch_a, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= kContactEpsMm;
-      },
+  const double dn = d.norm();
+  // Once a contact is known at lam_min, only what comes within `rest` of the
+  // tool before it can stop the move sooner (the stop is at most `rest`
+  // short of the touch), so the search narrows to the shorter move.
+  auto far = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
+    return lam_min < 1.0 && swept_box_far(tool_.at(a), lo, hi, lam_min * d, lam_min * dn, rest);
+  };
+  bvh_.visit(far,
       [&](const Triangle& t) {
-        if (swept_triangle_box_distance(touch_a, t, d) >= kContactEpsMm) return false;
+        if (far(t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c))) return false;
         if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
+        // Met on this move, but no sooner than the contact already known
+        // when the move up to it keeps `rest` away: one swept test instead
+        // of the advancement below.
+        if (lam_min < 1.0 && tool_distance(tool_.at(a), swept_hull_of(t, lam_min * d)) > rest) return false;
         // Conservative advancement: the distance is convex along a straight
         // translation, so stepping by distance / approach-rate never passes
         // the contact.
@@ -385,6 +454,9 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // Where each pass ended, for the straight-move check below.
   std::array<Eigen::Vector3d, 33> waypoints{};
   int nw = 0;
+  // The first contact's normal: with the last ones it tells how far the
+  // surface turned under the move, which sizes the lift below.
+  Eigen::Vector3d first_normal = Eigen::Vector3d::Zero();
   auto still_touching = [&](const Eigen::Vector3d& at, const Triangle* owner) {
     return owner ? tool_distance(tool_.at(at), hull_of(*owner)) <= active_mm : at.z() - plane_z_mm_ <= active_mm;
   };
@@ -409,6 +481,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
       }
     }
     if (!reached) {
+      if (first_normal.squaredNorm() == 0.0) first_normal = n;
       normals[static_cast<std::size_t>(kept)] = n;
       owners[static_cast<std::size_t>(kept)] = owner;
       ++kept;
@@ -435,17 +508,22 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
     if (up.squaredNorm() > 1e-12) {
       up.normalize();
-      auto clear = [&](double h) {
-        const Eigen::Vector3d q = x + h * up;
-        return !surface_hit(q, verify_tool_) && !swept_hit(from, q, verify_tool_);
-      };
+      // swept_hit tests the end on its own as well.
+      auto clear = [&](double h) { return !swept_hit(from, x + h * up, verify_tool_); };
       const double reach = (x - from).norm();
-      double lo = 0.0, hi = 1e-6;
-      while (hi < 0.25 * reach + 1e-6 && !clear(hi)) {
+      // First guess: the sagitta of a chord of `reach` over an arc that
+      // turns by the angle between the first and the last contact normals,
+      // reach * angle / 8 (small angles). It only saves doublings: the
+      // bracket below is what decides.
+      const double turn = first_normal.squaredNorm() > 0.0 ? std::acos(std::clamp(first_normal.dot(up), -1.0, 1.0)) : 0.0;
+      double lo = 0.0, hi = std::max(1e-6, 0.125 * reach * turn);
+      bool ok = clear(hi);
+      while (!ok && hi < 0.25 * reach + 1e-6) {
         lo = hi;
         hi *= 2.0;
+        ok = clear(hi);
       }
-      if (clear(hi)) {
+      if (ok) {
         for (int k = 0; k < 4; ++k) {
           const double mid = 0.5 * (lo + hi);
           (clear(mid) ? hi : lo) = mid;

@@ -1,7 +1,7 @@
 // Percentile harness (not a test: the machine is shared, so it prints
 // measurements and asserts nothing).
 //
-//   bench_mesh [--quick]
+//   bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N] [--tool ball|flat]
 //
 // For each part (a wavy relief of about 10k, 100k and 1M triangles) and tool
 // (ball and flat end mill, 1.5 mm radius, 30 mm long):
@@ -76,7 +76,7 @@ std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fcl_model(const tmm::TriangleMesh& 
   return model;
 }
 
-void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
+void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, const std::string& only_tool) {
   const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
   const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
   const auto mesh = relief(cells, base);
@@ -88,6 +88,7 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
     fcl_build_s = std::chrono::duration<double>(Clock::now() - t0).count();
   }
   for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0}}) {
+    if (!only_tool.empty() && only_tool != (tool.kind == ToolKind::ball ? "ball" : "flat")) continue;
     const auto t0 = Clock::now();
     const auto stencil =
         std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{mesh}, tool, base.z(), "relief");
@@ -117,6 +118,43 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl) {
         poses.push_back(vt.p_M);
         contacts += vt.has(kCollision);
       }
+    }
+    // The same steps from fixed states: the tool resting on the surface
+    // (found by bisection on collides()) at random points, moving at a
+    // random speed up to the limit, the hand 0.5 mm away sideways and
+    // 0.3 mm into the part. Every build of the code times the same inputs,
+    // which the wandering run above cannot promise (its path depends on
+    // every answer before).
+    {
+      std::mt19937 frng(11);
+      std::vector<double> fixed_us;
+      const double max_step = prof.max_speed_mm_s().x() * prof.update_period_s();
+      const int fixed_n = std::max(200, steps / 2);
+      for (int k = 0; k < fixed_n; ++k) {
+        const double x = base.x() - 20 + 40 * u(frng), y = base.y() - 20 + 40 * u(frng);
+        double lo = base.z(), hi = base.z() + 14.0;
+        for (int it = 0; it < 50; ++it) {
+          const double z = 0.5 * (lo + hi);
+          (stencil->collides(MachinePoint(x, y, z)) ? lo : hi) = z;
+        }
+        VirtualTool st;
+        st.p_M = MachinePoint(x, y, hi + 1e-5);
+        const double ang = 6.283185307179586 * u(frng);
+        const Eigen::Vector3d dir(std::cos(ang), std::sin(ang), 0.0);
+        st.step_M = MachineVec(Eigen::Vector3d(dir * (0.5 * max_step * u(frng))));
+        const MachinePoint target(Eigen::Vector3d(st.p_M.v + dir * 0.5 + Eigen::Vector3d(0, 0, -0.3)));
+        const auto s0 = Clock::now();
+        const Status st_status = model.step(target, prof.update_period_s(), st);
+        fixed_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
+        if (st_status != Status::ok) {
+          std::printf("  fixed step %d failed: %s\n", k, std::string(to_string(st_status)).c_str());
+          break;
+        }
+      }
+      const Stats f = stats(fixed_us);
+      std::printf("%9zu triangles  %-4s  fixed contact steps: median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu steps)\n",
+                  mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us,
+                  fixed_us.size());
     }
     const Stats s = stats(step_us);
     std::printf(
@@ -183,12 +221,33 @@ void load_time(const MachineProfile& prof, int cells) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  bool quick = false, with_fcl = true, with_load = true;
+  std::vector<int> parts{50, 158, 500};
+  std::string tool;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") {
+      quick = true;
+    } else if (a == "--no-fcl") {
+      with_fcl = false;
+    } else if (a == "--no-load") {
+      with_load = false;
+    } else if (a == "--cells" && i + 1 < argc) {
+      parts = {std::stoi(argv[++i])};
+    } else if (a == "--tool" && i + 1 < argc) {
+      tool = argv[++i];
+    } else {
+      std::fprintf(stderr,
+                   "usage: bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N (relief N x N x 4 "
+                   "triangles)] [--tool ball|flat]\n");
+      return 2;
+    }
+  }
   const MachineProfile prof = machine_profile_by_name("hobby-router");
   std::printf("bench_mesh: profile %s (%.0f Hz, %.0f mm/s), relief 50 x 50 mm\n", prof.name.c_str(),
               prof.update_rate_hz, prof.max_speed_mm_s().x());
-  load_time(prof, 500);
+  if (with_load) load_time(prof, 500);
   const int steps = quick ? 500 : 3000;
-  for (int cells : {50, 158, 500}) run_part(cells, prof, steps, true);
+  for (int cells : parts) run_part(cells, prof, steps, with_fcl, tool);
   return 0;
 }

@@ -13,6 +13,8 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
+#include <initializer_list>
+#include <limits>
 
 namespace telemill::mesh {
 
@@ -26,7 +28,7 @@ struct ToolCore {
 
   Eigen::Vector3d support(const Eigen::Vector3d& d) const {
     Eigen::Vector3d s(axis_xy.x(), axis_xy.y(), d.z() >= 0.0 ? z1 : z0);
-    const double h = std::hypot(d.x(), d.y());
+    const double h = std::sqrt(d.x() * d.x() + d.y() * d.y());
     if (a > 0.0 && h > 1e-300) {
       s.x() += a * d.x() / h;
       s.y() += a * d.y() / h;
@@ -155,6 +157,145 @@ inline bool closest_on_simplex(std::array<Eigen::Vector3d, 4>& w, std::array<Eig
   return true;
 }
 
+// The same answer by Voronoi regions (closed-form region tests on the
+// segment, triangle and tetrahedron, as in Ericson's Real-Time Collision
+// Detection, ch. 5), several times cheaper than trying every subset. A
+// simplex too flat for the region tests to be trusted (a zero-area triangle,
+// a zero-volume tetrahedron) goes to the subset search above.
+inline bool closest_on_simplex_regions(std::array<Eigen::Vector3d, 4>& w, std::array<Eigen::Vector3d, 4>& a,
+                                       std::array<Eigen::Vector3d, 4>& b, int& n, Eigen::Vector3d& v,
+                                       std::array<double, 4>& lambda) {
+  using V = Eigen::Vector3d;
+  // Keeps the vertices with the given indices and weights, in that order.
+  auto keep = [&](std::initializer_list<int> idx, std::initializer_list<double> lam) {
+    std::array<V, 4> w2, a2, b2;
+    std::array<double, 4> l2{};
+    int k = 0;
+    auto li = lam.begin();
+    for (int i : idx) {
+      const auto u = static_cast<std::size_t>(i), uk = static_cast<std::size_t>(k);
+      w2[uk] = w[u];
+      a2[uk] = a[u];
+      b2[uk] = b[u];
+      l2[uk] = *li++;
+      ++k;
+    }
+    v = V::Zero();
+    for (int j = 0; j < k; ++j) {
+      const auto u = static_cast<std::size_t>(j);
+      w[u] = w2[u];
+      a[u] = a2[u];
+      b[u] = b2[u];
+      lambda[u] = l2[u];
+      v += l2[u] * w2[u];
+    }
+    n = k;
+    return true;
+  };
+  // Closest point of triangle (i, j, k) to the origin; false when degenerate.
+  // Writes the feature into out_idx / out_lam (count in out_n).
+  struct Feature {
+    std::array<int, 3> idx{};
+    std::array<double, 3> lam{};
+    int n{0};
+    double d2{0.0};
+  };
+  auto triangle = [&](int ia, int ib, int ic, Feature& f) {
+    const V& pa = w[static_cast<std::size_t>(ia)];
+    const V& pb = w[static_cast<std::size_t>(ib)];
+    const V& pc = w[static_cast<std::size_t>(ic)];
+    const V ab = pb - pa, ac = pc - pa;
+    const double scale2 = std::max(ab.squaredNorm(), ac.squaredNorm());
+    if (ab.cross(ac).squaredNorm() <= 1e-20 * scale2 * scale2) return false;
+    auto set = [&](std::initializer_list<int> idx, std::initializer_list<double> lam) {
+      f.n = 0;
+      auto li = lam.begin();
+      V x = V::Zero();
+      for (int i : idx) {
+        f.idx[static_cast<std::size_t>(f.n)] = i;
+        f.lam[static_cast<std::size_t>(f.n)] = *li;
+        x += *li * w[static_cast<std::size_t>(i)];
+        ++li;
+        ++f.n;
+      }
+      f.d2 = x.squaredNorm();
+      return true;
+    };
+    const double d1 = -ab.dot(pa), d2 = -ac.dot(pa);
+    if (d1 <= 0.0 && d2 <= 0.0) return set({ia}, {1.0});
+    const double d3 = -ab.dot(pb), d4 = -ac.dot(pb);
+    if (d3 >= 0.0 && d4 <= d3) return set({ib}, {1.0});
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+      const double t = d1 / (d1 - d3);
+      return set({ia, ib}, {1.0 - t, t});
+    }
+    const double d5 = -ab.dot(pc), d6 = -ac.dot(pc);
+    if (d6 >= 0.0 && d5 <= d6) return set({ic}, {1.0});
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+      const double t = d2 / (d2 - d6);
+      return set({ia, ic}, {1.0 - t, t});
+    }
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+      const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+      return set({ib, ic}, {1.0 - t, t});
+    }
+    const double den = va + vb + vc;
+    if (!(den > 0.0)) return false;
+    const double lv = vb / den, lw = vc / den;
+    return set({ia, ib, ic}, {1.0 - lv - lw, lv, lw});
+  };
+  auto apply = [&](const Feature& f) {
+    if (f.n == 1) return keep({f.idx[0]}, {f.lam[0]});
+    if (f.n == 2) return keep({f.idx[0], f.idx[1]}, {f.lam[0], f.lam[1]});
+    return keep({f.idx[0], f.idx[1], f.idx[2]}, {f.lam[0], f.lam[1], f.lam[2]});
+  };
+  if (n == 1) return keep({0}, {1.0});
+  if (n == 2) {
+    const V ab = w[1] - w[0];
+    const double den = ab.squaredNorm();
+    if (!(den > 1e-24 * std::max(w[0].squaredNorm(), w[1].squaredNorm()))) return false;
+    const double t = -w[0].dot(ab) / den;
+    if (t <= 0.0) return keep({0}, {1.0});
+    if (t >= 1.0) return keep({1}, {1.0});
+    return keep({0, 1}, {1.0 - t, t});
+  }
+  if (n == 3) {
+    Feature f;
+    if (!triangle(0, 1, 2, f)) return false;
+    return apply(f);
+  }
+  // Tetrahedron: the origin is outside a face when it and the opposite
+  // vertex lie on different sides of the face's plane.
+  static constexpr std::array<std::array<int, 4>, 4> kFaces{{{0, 1, 2, 3}, {0, 1, 3, 2}, {0, 2, 3, 1}, {1, 2, 3, 0}}};
+  const double vol = (w[1] - w[0]).cross(w[2] - w[0]).dot(w[3] - w[0]);
+  double scale = 0.0;
+  for (int i = 1; i < 4; ++i) scale = std::max(scale, (w[static_cast<std::size_t>(i)] - w[0]).norm());
+  if (!(std::abs(vol) > 1e-10 * scale * scale * scale)) return false;
+  Feature best;
+  best.d2 = std::numeric_limits<double>::infinity();
+  bool outside_any = false;
+  for (const auto& fc : kFaces) {
+    const V& p0 = w[static_cast<std::size_t>(fc[0])];
+    const V nrm = (w[static_cast<std::size_t>(fc[1])] - p0).cross(w[static_cast<std::size_t>(fc[2])] - p0);
+    const double s_origin = -p0.dot(nrm);
+    const double s_opposite = (w[static_cast<std::size_t>(fc[3])] - p0).dot(nrm);
+    if (s_origin * s_opposite >= 0.0) continue;
+    outside_any = true;
+    Feature f;
+    if (!triangle(fc[0], fc[1], fc[2], f)) return false;
+    if (f.d2 < best.d2) best = f;
+  }
+  if (!outside_any) {
+    // The origin is inside: keep all four (the caller reads n == 4 as overlap).
+    v = V::Zero();
+    return true;
+  }
+  return apply(best);
+}
+
 }  // namespace detail
 
 // Distance between the core (without its margin) and the hull. Returns 0 when
@@ -197,7 +338,8 @@ inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, doubl
     b[static_cast<std::size_t>(n)] = sb;
     ++n;
     Eigen::Vector3d nv;
-    const bool ok = detail::closest_on_simplex(w, a, b, n, nv, lambda);
+    bool ok = detail::closest_on_simplex_regions(w, a, b, n, nv, lambda);
+    if (!ok) ok = detail::closest_on_simplex(w, a, b, n, nv, lambda);
     if (ok && n == 4) {
       // The origin is inside the tetrahedron.
       r.distance = 0.0;
