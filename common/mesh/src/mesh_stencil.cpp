@@ -27,6 +27,22 @@ double box_distance(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::V
   return std::sqrt(gxy * gxy + gz * gz) - c.margin;
 }
 
+// box_distance(c, lo, hi) >= threshold without its square roots (the test
+// every node of every traversal makes).
+bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double threshold) {
+  const double reach = threshold + c.margin;
+  if (reach <= 0.0) return true;
+  const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
+  const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
+  const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
+  double gxy2 = dx * dx + dy * dy;
+  if (c.a > 0.0) {
+    const double gxy = std::max(0.0, std::sqrt(gxy2) - c.a);
+    gxy2 = gxy * gxy;
+  }
+  return gxy2 + gz * gz >= reach * reach;
+}
+
 // Distance from a point to the core (0 inside it).
 double point_core_distance(const ToolCore& c, const Eigen::Vector3d& q) {
   const double dx = q.x() - c.axis_xy.x(), dy = q.y() - c.axis_xy.y();
@@ -44,8 +60,44 @@ double point_core_distance(const ToolCore& c, const Eigen::Vector3d& q) {
 // testing every triangle under the tool's footprint. Golden-section search
 // to a bracket of w leaves the minimum within |d| w / 2 of the best value
 // seen (the function is |d|-Lipschitz in t), which is subtracted.
+// Squared distance between segments p0 + s u and q0 + t v, s, t in [0, 1]
+// (the clamped closed form of Ericson's Real-Time Collision Detection, 5.1.9).
+double segment_segment_distance2(const Eigen::Vector3d& p0, const Eigen::Vector3d& u, const Eigen::Vector3d& q0,
+                                 const Eigen::Vector3d& v) {
+  const Eigen::Vector3d r = p0 - q0;
+  const double a = u.squaredNorm(), e = v.squaredNorm(), f = v.dot(r);
+  double sc = 0.0, tc = 0.0;
+  if (a <= 1e-30 && e <= 1e-30) return r.squaredNorm();
+  if (a <= 1e-30) {
+    tc = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = u.dot(r);
+    if (e <= 1e-30) {
+      sc = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = u.dot(v), den = a * e - b * b;
+      sc = den > 1e-30 * a * e ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
+      tc = (b * sc + f) / e;
+      if (tc < 0.0) {
+        tc = 0.0;
+        sc = std::clamp(-c / a, 0.0, 1.0);
+      } else if (tc > 1.0) {
+        tc = 1.0;
+        sc = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return (p0 + sc * u - (q0 + tc * v)).squaredNorm();
+}
+
 double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& centre, const Eigen::Vector3d& d,
                               double rho) {
+  if (c.a == 0.0) {
+    // A segment core (ball end mill): the stick's distance to it is exact.
+    const Eigen::Vector3d axis0(c.axis_xy.x(), c.axis_xy.y(), c.z0);
+    const double d2 = segment_segment_distance2(centre, -d, axis0, Eigen::Vector3d(0.0, 0.0, c.z1 - c.z0));
+    return std::sqrt(d2) - rho - c.margin;
+  }
   constexpr double kInvPhi = 0.6180339887498949;
   constexpr int kIterations = 10;
   constexpr double kBracket = 0.008130618755783;  // kInvPhi^10
@@ -82,7 +134,8 @@ double swept_box_lower_bound(const ToolCore& c, const Eigen::Vector3d& lo, const
 // long against the box, the stick bound as well.
 bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& d,
                    double d_norm, double threshold) {
-  if (box_distance(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d)) >= threshold) return true;
+  if (box_far(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d), threshold)) return true;
+  // Worth its cost only when the move is long against the box.
   return d_norm > 2.0 * (hi - lo).norm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
 }
 
@@ -233,9 +286,10 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) c
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
   return bvh_.visit(
-      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= below; },
+      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_far(core, lo, hi, below); },
       [&](const Triangle& t) {
-        return triangle_box_distance(core, t) < below && tool_distance(core, hull_of(t)) < below;
+        return !box_far(core, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c), below) &&
+               tool_distance(core, hull_of(t)) < below;
       });
 }
 
