@@ -107,16 +107,19 @@ TEST_P(Parts, RandomTrajectoriesNeverPenetrate) {
 
 INSTANTIATE_TEST_SUITE_P(Mesh, Parts, ::testing::Values(0, 1, 2));
 
-// Known defect, kept visible: driving nearest_free directly (without the
-// analysis step's braking guard) into the corner of the 4 mm pocket lets the
-// ball end mill creep into a wall by about 1e-7 mm per contact until, after
-// some 300-1600 steps, the start of a search overlaps by more than 1e-6 mm
-// and nearest_free answers `infeasible` (never a penetration beyond 1 um).
-// The full analysis step on the same part passes (test_mesh_analysis,
-// HardParts). See docs/mesh.md, "Known limits".
-TEST(PartsKnownDefect, DISABLED_DeepPocketCornerCreep) {
-  for (const auto& tool : {ball(), flat(), bull()}) {
-    const WalkStats r = wander(tmm::testing::deep_pocket(), tool, 1235u, 3000, 0.05);
-    EXPECT_EQ(r.steps, 3000);
+// The corner of the 4 mm pocket, driven by nearest_free directly (without
+// the analysis step's braking guard). It used to show corner creep: the
+// ball end mill crept into a wall by about 1e-7 mm per contact until, after
+// 300-1600 steps, the start of a search overlapped by more than 1e-6 mm and
+// nearest_free answered `infeasible`. The cause was the accuracy of the
+// subset-search simplex solver on the near-flat swept hulls of a move
+// tangent to a face; the Voronoi-region solver (convex.hpp) is exact there.
+TEST(PartsCorner, DeepPocketCornerHoldsWithoutCreep) {
+  for (std::uint32_t seed = 1235u; seed < 1241u; ++seed) {
+    for (const auto& tool : {ball(), flat(), bull()}) {
+      const WalkStats r = wander(tmm::testing::deep_pocket(), tool, seed, 3000, 0.05);
+      EXPECT_EQ(r.steps, 3000) << "seed " << seed;
+      EXPECT_GT(r.contacts, 100) << "seed " << seed << ": the trajectory must press into the pocket";
+    }
   }
 }
