@@ -105,16 +105,28 @@ TEST(LinkMatrix, MachineFollowsExactlyAndTheFeelIsUnchangedOnEveryLink) {
 
 // The demo on a mesh part, from a scene file and from a bare STL: the
 // station lays the task out on the part and remediates against its
-// triangles, the machine's path monitor checks the same file.
+// triangles, the machine's path monitor checks the same file. The tasks are
+// ones that reach the part within the run on the slow Sherline (a raster
+// spends its first 12 s descending beside the part), and the part must
+// have stopped the tool for a good share of it.
 TEST(MeshDemo, RunsOnASceneFileAndOnABareStlPart) {
+  struct MeshCase {
+    const char* name;
+    const char* file;
+    const char* task;
+  };
   int salt = 300;
-  for (const char* file : {"scenes/die-block.toml", "parts/die-block.stl"}) {
-    SCOPED_TRACE(file);
-    const std::string scene = std::string(TELEMILL_CONFIG_DIR) + "/" + file;
-    const DemoRun r = run_demo(std::string("mesh_") + (salt == 300 ? "toml" : "stl"),
-                               {"--duration", "12s", "--delay", "100ms", "--task", "raster", "--scene", scene,
-                                "--domain", std::to_string(fresh_domain(salt++))});
+  for (const MeshCase& c : {MeshCase{"mesh_toml", "scenes/die-block.toml", "trace-bump"},
+                            MeshCase{"mesh_stl", "parts/die-block.stl", "thin-wall"}}) {
+    SCOPED_TRACE(c.file);
+    const std::string scene = std::string(TELEMILL_CONFIG_DIR) + "/" + c.file;
+    const DemoRun r = run_demo(c.name, {"--duration", "12s", "--delay", "100ms", "--task", c.task, "--scene", scene,
+                                        "--domain", std::to_string(fresh_domain(salt++))});
     expect_clean(r);
+    ASSERT_TRUE(r.summary.is_object()) << explain(r);
+    EXPECT_GT(r.summary["analysis_loop"]["flag_steps"]["collision"].get<std::uint64_t>(), 60u)
+        << "the part never stopped the tool\n"
+        << explain(r);
   }
 }
 
