@@ -181,6 +181,20 @@ inline StreamSpec spec_from(const MachineProfile& p, double duration_s, double s
   return s;
 }
 
+// Setpoint k (from 0) of a stream: sequence k + 1, source time src0 + k T.
+inline Setpoint stream_setpoint(std::size_t k, std::int64_t period_ns, const MachinePoint& p_M,
+                                std::int64_t src0_ns = 5'000'000'000, std::uint32_t machine_id = 1,
+                                std::uint64_t session = 1) {
+  Setpoint sp;
+  sp.machine_id = machine_id;
+  sp.session_id = session;
+  sp.sequence = k + 1;
+  sp.period_ns = period_ns;
+  sp.source_time_ns = src0_ns + static_cast<std::int64_t>(k) * period_ns;
+  sp.p_M = p_M;
+  return sp;
+}
+
 inline std::vector<Setpoint> feasible_stream(const StreamSpec& s, const MachinePoint& start, std::mt19937_64& rng,
                                              std::int64_t src0_ns = 5'000'000'000) {
   std::vector<Setpoint> out;
@@ -215,14 +229,7 @@ inline std::vector<Setpoint> feasible_stream(const StreamSpec& s, const MachineP
         v[i] = vn;
       }
     }
-    Setpoint sp;
-    sp.machine_id = s.machine_id;
-    sp.session_id = s.session;
-    sp.sequence = k + 1;
-    sp.period_ns = period_ns;
-    sp.source_time_ns = src0_ns + static_cast<std::int64_t>(k) * period_ns;
-    sp.p_M = MachinePoint(p[0], p[1], p[2]);
-    out.push_back(sp);
+    out.push_back(stream_setpoint(k, period_ns, MachinePoint(p[0], p[1], p[2]), src0_ns, s.machine_id, s.session));
   }
   return out;
 }

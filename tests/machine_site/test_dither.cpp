@@ -29,14 +29,8 @@ std::vector<Setpoint> dithering_descent(const MachineProfile& p, const MachinePo
       vz = std::max(-descent_mm_s, vz - p.axis[2].max_accel_mm_s2 * t);
       z += vz * t;
     }
-    Setpoint sp;
-    sp.machine_id = 1;
-    sp.session_id = 1;
-    sp.sequence = k + 1;
-    sp.period_ns = period_ns;
-    sp.source_time_ns = 5'000'000'000 + static_cast<std::int64_t>(k) * period_ns;
-    sp.p_M = k == 0 ? start : MachinePoint(start.x() + u(rng), start.y() + u(rng), z);
-    out.push_back(sp);
+    out.push_back(
+        stream_setpoint(k, period_ns, k == 0 ? start : MachinePoint(start.x() + u(rng), start.y() + u(rng), z)));
   }
   return out;
 }

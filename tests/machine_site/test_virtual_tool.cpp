@@ -34,14 +34,7 @@ std::vector<Setpoint> from_virtual_tool(const MachineProfile& p, const MachinePo
       }
       if (model.step(MachinePoint(hand), t, vt) != Status::ok) ADD_FAILURE() << "model refused a step";
     }
-    Setpoint sp;
-    sp.machine_id = 1;
-    sp.session_id = 1;
-    sp.sequence = k + 1;
-    sp.period_ns = per;
-    sp.source_time_ns = 1'000'000'000 + static_cast<std::int64_t>(k) * per;
-    sp.p_M = vt.p_M;
-    out.push_back(sp);
+    out.push_back(stream_setpoint(k, per, vt.p_M, 1'000'000'000));
   }
   return out;
 }

@@ -90,8 +90,7 @@ double segment_segment_distance2(const Eigen::Vector3d& p0, const Eigen::Vector3
   return (p0 + sc * u - (q0 + tc * v)).squaredNorm();
 }
 
-double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& centre, const Eigen::Vector3d& d,
-                              double rho) {
+double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& centre, const Eigen::Vector3d& d, double rho) {
   if (c.a == 0.0) {
     // A segment core (ball end mill): the stick's distance to it is exact.
     const Eigen::Vector3d axis0(c.axis_xy.x(), c.axis_xy.y(), c.z0);
@@ -285,12 +284,11 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
-  return bvh_.visit(
-      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_far(core, lo, hi, below); },
-      [&](const Triangle& t) {
-        return !box_far(core, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c), below) &&
-               tool_distance(core, hull_of(t)) < below;
-      });
+  return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_far(core, lo, hi, below); },
+                    [&](const Triangle& t) {
+                      return !box_far(core, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c), below) &&
+                             tool_distance(core, hull_of(t)) < below;
+                    });
 }
 
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept {
@@ -428,61 +426,60 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
     return lam_min < 1.0 && swept_box_far(tool_.at(a), lo, hi, lam_min * d, lam_min * dn, rest);
   };
-  bvh_.visit(far,
-      [&](const Triangle& t) {
-        if (far(t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c))) return false;
-        if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
-        // Met on this move, but no sooner than the contact already known
-        // when the move up to it keeps `rest` away: one swept test instead
-        // of the advancement below.
-        if (lam_min < 1.0 && tool_distance(tool_.at(a), swept_hull_of(t, lam_min * d)) > rest) return false;
-        // Conservative advancement: the distance is convex along a straight
-        // translation, so stepping by distance / approach-rate never passes
-        // the contact.
-        const PointHull h = hull_of(t);
-        double lam = 0.0;
-        double stop = rest;
-        Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
-        for (int k = 0; k < 24; ++k) {
-          const ToolCore c = tool_.at(a + lam * d);
-          const GjkResult g = gjk_distance(c, h);
-          const double f = g.distance - c.margin;
-          if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
-          const Eigen::Vector3d sep = g.separation;
-          if (g.distance > 1e-12 && sep.norm() > 1e-12) {
-            n = sep.normalized();
-          } else {
-            // Overlapping core (only possible within the tolerance): use the face normal.
-            Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
-            const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
-            if (fn.dot(centre - t.a) < 0.0) fn = -fn;
-            n = fn;
-          }
-          // The distance is convex along the move: once it is not
-          // decreasing it never will, so this triangle is never met.
-          // A move projected onto a contact plane keeps a rounding-level
-          // approach rate; below 1e-9 mm over the whole move it is tangent.
-          // A tangent move may not carry a touching start below half the
-          // touch tolerance: f(1) >= f(0) - rate by convexity.
-          const double rate = -d.dot(n);
-          if (rate <= 0.0 || (rate <= 1e-9 && f - rate >= -0.25 * kTouchMm)) {
-            lam = 1.0;
-            break;
-          }
-          if (f <= stop) break;
-          lam += (f - stop) / rate;
-          if (lam >= 1.0) {
-            lam = 1.0;
-            break;
-          }
-        }
-        if (lam < lam_min) {
-          lam_min = lam;
-          normal = n;
-          hit = &t;
-        }
-        return false;
-      });
+  bvh_.visit(far, [&](const Triangle& t) {
+    if (far(t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c))) return false;
+    if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
+    // Met on this move, but no sooner than the contact already known
+    // when the move up to it keeps `rest` away: one swept test instead
+    // of the advancement below.
+    if (lam_min < 1.0 && tool_distance(tool_.at(a), swept_hull_of(t, lam_min * d)) > rest) return false;
+    // Conservative advancement: the distance is convex along a straight
+    // translation, so stepping by distance / approach-rate never passes
+    // the contact.
+    const PointHull h = hull_of(t);
+    double lam = 0.0;
+    double stop = rest;
+    Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+    for (int k = 0; k < 24; ++k) {
+      const ToolCore c = tool_.at(a + lam * d);
+      const GjkResult g = gjk_distance(c, h);
+      const double f = g.distance - c.margin;
+      if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
+      const Eigen::Vector3d sep = g.separation;
+      if (g.distance > 1e-12 && sep.norm() > 1e-12) {
+        n = sep.normalized();
+      } else {
+        // Overlapping core (only possible within the tolerance): use the face normal.
+        Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
+        const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
+        if (fn.dot(centre - t.a) < 0.0) fn = -fn;
+        n = fn;
+      }
+      // The distance is convex along the move: once it is not
+      // decreasing it never will, so this triangle is never met.
+      // A move projected onto a contact plane keeps a rounding-level
+      // approach rate; below 1e-9 mm over the whole move it is tangent.
+      // A tangent move may not carry a touching start below half the
+      // touch tolerance: f(1) >= f(0) - rate by convexity.
+      const double rate = -d.dot(n);
+      if (rate <= 0.0 || (rate <= 1e-9 && f - rate >= -0.25 * kTouchMm)) {
+        lam = 1.0;
+        break;
+      }
+      if (f <= stop) break;
+      lam += (f - stop) / rate;
+      if (lam >= 1.0) {
+        lam = 1.0;
+        break;
+      }
+    }
+    if (lam < lam_min) {
+      lam_min = lam;
+      normal = n;
+      hit = &t;
+    }
+    return false;
+  });
   return lam_min;
 }
 
@@ -569,7 +566,8 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
       // turns by the angle between the first and the last contact normals,
       // reach * angle / 8 (small angles). It only saves doublings: the
       // bracket below is what decides.
-      const double turn = first_normal.squaredNorm() > 0.0 ? std::acos(std::clamp(first_normal.dot(up), -1.0, 1.0)) : 0.0;
+      const double turn =
+          first_normal.squaredNorm() > 0.0 ? std::acos(std::clamp(first_normal.dot(up), -1.0, 1.0)) : 0.0;
       double lo = 0.0, hi = std::max(1e-6, 0.125 * reach * turn);
       bool ok = clear(hi);
       while (!ok && hi < 0.25 * reach + 1e-6) {

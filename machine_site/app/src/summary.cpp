@@ -77,11 +77,12 @@ std::string sim_slip_report(const SimMillBackend& sim) {
     const StepperAxisSim& a = sim.axis(i);
     const SlipRecord& r = a.first_slip();
     if (!r.seen) continue;
-    out << "axis " << "XYZ"[i] << " first slipped at t=" << r.t_s << " s: field lead " << r.lag_full_steps
-        << " full steps, generator " << r.field_rate_mm_s << " mm/s, rotor " << r.rotor_speed_mm_s
-        << " mm/s, motor " << r.motor_mm << " mm, table " << r.table_mm << " mm, schedule to "
-        << r.schedule_target_mm << " mm by t=" << r.schedule_end_s << " s; fastest generator rate "
-        << a.max_field_rate_mm_s() << " mm/s; " << a.steps_lost() << " steps lost\n";
+    out << "axis "
+        << "XYZ"[i] << " first slipped at t=" << r.t_s << " s: field lead " << r.lag_full_steps
+        << " full steps, generator " << r.field_rate_mm_s << " mm/s, rotor " << r.rotor_speed_mm_s << " mm/s, motor "
+        << r.motor_mm << " mm, table " << r.table_mm << " mm, schedule to " << r.schedule_target_mm
+        << " mm by t=" << r.schedule_end_s << " s; fastest generator rate " << a.max_field_rate_mm_s() << " mm/s; "
+        << a.steps_lost() << " steps lost\n";
   }
   return out.str();
 }

@@ -152,9 +152,9 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, c
         }
       }
       const Stats f = stats(fixed_us);
-      std::printf("%9zu triangles  %-4s  fixed contact steps: median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu steps)\n",
-                  mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us,
-                  fixed_us.size());
+      std::printf(
+          "%9zu triangles  %-4s  fixed contact steps: median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu steps)\n",
+          mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us, fixed_us.size());
     }
     const Stats s = stats(step_us);
     std::printf(

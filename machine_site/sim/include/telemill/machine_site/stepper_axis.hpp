@@ -44,12 +44,12 @@ double following_error_steps(const StepperAxisParams& p, double a_max_mm_s2, dou
 struct SlipRecord {
   bool seen{false};
   double t_s{0.0};
-  double lag_full_steps{0.0};     // field lead just after the slip
-  double field_rate_mm_s{0.0};    // the step generator's rate
+  double lag_full_steps{0.0};   // field lead just after the slip
+  double field_rate_mm_s{0.0};  // the step generator's rate
   double rotor_speed_mm_s{0.0};
-  double motor_mm{0.0};           // the commanded count
+  double motor_mm{0.0};  // the commanded count
   double table_mm{0.0};
-  double schedule_target_mm{0.0}; // where the current schedule ends, and when
+  double schedule_target_mm{0.0};  // where the current schedule ends, and when
   double schedule_end_s{0.0};
 };
 
