@@ -1,6 +1,7 @@
 // GJK distance between the tool core and triangles, against brute force.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "telemill/mesh/convex.hpp"
@@ -160,4 +161,46 @@ TEST(Convex, RegionSolverMatchesSubsetSearch) {
   EXPECT_GT(compared, 190000);
   EXPECT_GT(with_newest, 100000);
   EXPECT_GT(refused, 0) << "the flat simplices were not refused";
+}
+
+// The stick bound that prunes swept queries is a lower bound on the true
+// distance (sampled densely along the move), and a tight one: within the
+// search's allowance for a cylinder, exact for a segment core. A bound that
+// overshoots would skip a triangle the move really meets.
+TEST(Convex, SweptBallBoundIsALowerBoundAndTight) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  double worst_over = -1e9, worst_slack_ball = 0.0, worst_slack_cyl = 0.0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    tmm::ToolCore core;
+    core.axis_xy = Eigen::Vector2d(u(rng), u(rng));
+    core.z0 = u(rng);
+    core.z1 = core.z0 + 3.0 * r01(rng);
+    core.a = trial % 2 == 0 ? 0.0 : 2.0 * r01(rng);
+    core.margin = trial % 2 == 0 ? 1.5 * r01(rng) : 0.0;
+    const Eigen::Vector3d centre(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d d = Eigen::Vector3d(u(rng), u(rng), u(rng)) * (trial % 3 == 0 ? 0.05 : 1.0);
+    const double rho = 0.1 * r01(rng);
+    double sampled = 1e300;
+    constexpr int kSamples = 20000;
+    for (int k = 0; k <= kSamples; ++k) {
+      const double t = static_cast<double>(k) / kSamples;
+      sampled = std::min(sampled, tmm::point_core_distance(core, centre - t * d) - rho - core.margin);
+    }
+    const double bound = tmm::swept_ball_lower_bound(core, centre, d, rho);
+    // The sampled minimum is within |d| / kSamples of the true one.
+    const double sample_err = d.norm() / kSamples;
+    worst_over = std::max(worst_over, bound - (sampled + sample_err));
+    ASSERT_LE(bound, sampled + sample_err + 1e-12) << "trial " << trial << ": the bound overshoots";
+    const double slack = sampled - bound;
+    if (core.a == 0.0) {
+      worst_slack_ball = std::max(worst_slack_ball, slack);
+      ASSERT_LE(slack, sample_err + 1e-9) << "trial " << trial << ": the closed form is exact";
+    } else {
+      worst_slack_cyl = std::max(worst_slack_cyl, slack);
+      ASSERT_LE(slack, 0.0082 * d.norm() + sample_err + 1e-12) << "trial " << trial;
+    }
+  }
+  std::printf("stick bound: worst overshoot %.3g mm, worst slack %.3g mm (segment core), %.3g mm (cylinder)\n",
+              worst_over, worst_slack_ball, worst_slack_cyl);
 }
