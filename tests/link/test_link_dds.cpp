@@ -386,10 +386,14 @@ TEST(LinkRedundancy, RepeatingTheLastSampleDeliversAStreamsLostEnd) {
   }
   station.repeat_last_batch();
   ASSERT_TRUE(machine_inbox.wait(5s, [&] { return machine_inbox.setpoints.size() == 11; }));
+  // The publisher counts a write once write() has returned, which can be
+  // after the sample reached the reader (intra-host delivery may run inside
+  // write()): wait for the count rather than read it at once.
+  for (int i = 0; i < 1000 && station.stats().batches_repeated < 1; ++i) std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(station.stats().batches_repeated, 1u);
   std::lock_guard<std::mutex> lk(machine_inbox.mu);
   EXPECT_EQ(machine_inbox.setpoints.back().sequence, 10u);
   EXPECT_DOUBLE_EQ(machine_inbox.setpoints.back().p_M.x(), 1.1);
-  EXPECT_EQ(station.stats().batches_repeated, 1u);
   // The rest of the repeated sample's history was already there: dropped, not delivered twice.
   EXPECT_GE(machine.stats().setpoints_duplicate, 10u);
 }
