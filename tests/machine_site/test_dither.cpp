@@ -86,3 +86,66 @@ TEST(HandTremor, DitherAtRestWithServoStallsCostsNoStep) {
 
 }  // namespace
 }  // namespace telemill::machine_site::test
+
+namespace telemill::machine_site::test {
+namespace {
+
+// Seen in the 60 s demo on a quiet host: the VM held the servo thread off in
+// clusters (a late cycle, then the next one microseconds after it, several
+// times within a few milliseconds). Each late cycle hands the catch-up the
+// generator's rate; each cycle that follows too soon must advance the slews
+// by the time that really passed, or the next late cycle hands back a rate
+// twice as high. In the demo the rate wound up from 0.6 to 23.6 mm/s (the
+// axis limit is 1.4) and the axis lost 80 steps.
+TEST(HandTremor, ClusteredStallsDoNotWindUpTheStepGenerator) {
+  const MachineProfile profile = sherline();
+  const double a_t2 = profile.axis[0].max_accel_mm_s2 * profile.update_period_s() * profile.update_period_s();
+  const CoreConfig cfg_default;
+  // The fastest a target can move: the path, the backlash take-up and the
+  // catch-up, each at its own speed bound.
+  double bound_mm_s = 0.0;
+  for (const AxisProfile& a : profile.axis) {
+    bound_mm_s = std::max(bound_mm_s, a.max_speed_mm_s * (1.0 + cfg_default.backlash_speed_fraction +
+                                                          cfg_default.catchup_speed_fraction));
+  }
+  double worst_rate = 0.0;
+  std::uint64_t worst_lost = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    std::mt19937_64 rng(seed);
+    CoreConfig cfg;
+    cfg.fault_on_lost_steps = false;
+    Harness h(profile, cfg);
+    const MachinePoint start(25.0, 12.5, 14.0);
+    h.enable_and_home(start);
+    const std::vector<Setpoint> sps = dithering_descent(profile, start, 0.2 * a_t2, 0.3, 20.0, rng);
+    const std::vector<Delivery> d = deliver(sps, h.now() + seconds_to_nanos(0.01), 0.002, rng);
+    std::uniform_real_distribution<double> u01(0.0, 1.0), stall_s(0.001, 0.012);
+    std::uniform_int_distribution<int> burst(3, 10), gap_ticks(0, 2);
+    std::size_t next = 0;
+    int burst_left = 0;
+    while (h.now() < d.back().rx + seconds_to_nanos(1.0)) {
+      while (next < d.size() && d[next].rx <= h.now()) {
+        h.inbox().on_setpoint(d[next].sp, d[next].rx);
+        ++next;
+      }
+      if (burst_left == 0 && u01(rng) < 0.004) burst_left = burst(rng);  // a cluster every ~0.25 s
+      if (burst_left > 0) {
+        --burst_left;
+        h.stall(stall_s(rng));  // late, and the next deadline may be microseconds away
+        for (int k = gap_ticks(rng); k > 0; --k) h.tick();
+      } else {
+        h.tick();
+      }
+    }
+    for (int i = 0; i < 3; ++i) worst_rate = std::max(worst_rate, h.sim().axis(i).max_field_rate_mm_s());
+    worst_lost = std::max(worst_lost, h.counters().steps_lost);
+    EXPECT_EQ(h.counters().executed, sps.size()) << "seed " << seed;
+  }
+  std::printf("fastest generator rate %.2f mm/s (bound %.2f), worst steps lost %llu\n", worst_rate, bound_mm_s,
+              static_cast<unsigned long long>(worst_lost));
+  EXPECT_LE(worst_rate, 1.2 * bound_mm_s);
+  EXPECT_EQ(worst_lost, 0u);
+}
+
+}  // namespace
+}  // namespace telemill::machine_site::test

@@ -142,11 +142,22 @@ Status MachineCore::step(MonoTime now) noexcept {
   const bool output = state_ == MachineState::ready || state_ == MachineState::running || state_ == MachineState::hold;
   if (output) {
     const std::array<double, 3> c = path_mm();
-    const double dt_s = to_seconds(servo_period_);
+    const bool stalled = had_output_ && now.ns - last_target_ns_ > servo_period_.count();
+    // The slews (backlash take-up, stall catch-up) advance by the time from
+    // the last target to this one, not by a nominal period: after a late
+    // cycle the next one may start microseconds later, and a fixed period
+    // would advance them twice in that time. A late cycle then hands the
+    // doubled rate to the catch-up, which the next cluster doubles again
+    // (seen in the demo: 0.6 mm/s wound up to 23.6 mm/s, 80 steps lost).
+    // After a stall nothing was taken up meanwhile: the take-up goes on from
+    // here, one period at a time. On time, this is exactly the servo period.
+    const double dt_s = had_output_ && !stalled
+                            ? to_seconds(Nanos{std::max<std::int64_t>(t_next - last_target_ns_, 0)})
+                            : to_seconds(servo_period_);
     const std::array<double, 3>& o = backlash_.update(c, dt_s);
     DriveTargets t;
     for (std::size_t i = 0; i < 3; ++i) t.motor_mm[i] = c[i] + o[i];
-    if (had_output_ && now.ns - last_target_ns_ > servo_period_.count()) {
+    if (stalled) {
       // A stall: take the generator as it is and come back to the path.
       std::array<double, 3> rate{};
       for (std::size_t i = 0; i < 3; ++i) {
