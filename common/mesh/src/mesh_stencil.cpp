@@ -14,21 +14,10 @@ constexpr double kTouchMm = 1e-7;
 // Distances at or below this count as contact in the tests below.
 constexpr double kContactEpsMm = 1e-12;
 
-// Exact distance between the tool (core grown by its margin) and a box: both
-// are a 2-D set times a z-interval, so the distance splits into a horizontal
-// and a vertical part.
-double box_distance(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
-  const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
-  // Plain square roots: the values are millimetres, far from overflow, and
-  // std::hypot's care for it cost a tenth of the whole query.
-  const double gxy = std::max(0.0, std::sqrt(dx * dx + dy * dy) - c.a);
-  const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
-  return std::sqrt(gxy * gxy + gz * gz) - c.margin;
-}
-
-// box_distance(c, lo, hi) >= threshold without its square roots (the test
-// every node of every traversal makes).
+// Whether the tool (core grown by its margin) is at least `threshold` from a
+// box. Both are a 2-D set times a z-interval, so the distance splits into a
+// horizontal and a vertical part; it is compared squared, without the square
+// roots, because every node of every traversal makes this test.
 bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double threshold) {
   const double reach = threshold + c.margin;
   if (reach <= 0.0) return true;
@@ -59,12 +48,11 @@ bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Ve
 }
 
 // The triangle's own box: an exact, cheap rejection before GJK.
-double triangle_box_distance(const ToolCore& c, const Triangle& t) {
-  return box_distance(c, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c));
+Eigen::Vector3d lo_of(const Triangle& t) {
+  return t.a.cwiseMin(t.b).cwiseMin(t.c);
 }
-bool swept_triangle_far(const ToolCore& c, const Triangle& t, const Eigen::Vector3d& d, double d_norm,
-                        double threshold) {
-  return swept_box_far(c, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c), d, d_norm, threshold);
+Eigen::Vector3d hi_of(const Triangle& t) {
+  return t.a.cwiseMax(t.b).cwiseMax(t.c);
 }
 
 PointHull hull_of(const Triangle& t) {
@@ -206,8 +194,7 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) c
   const double below = kContactEpsMm;
   return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_far(core, lo, hi, below); },
                     [&](const Triangle& t) {
-                      return !box_far(core, t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c), below) &&
-                             tool_distance(core, hull_of(t)) < below;
+                      return !box_far(core, lo_of(t), hi_of(t), below) && tool_distance(core, hull_of(t)) < below;
                     });
 }
 
@@ -223,7 +210,8 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   return bvh_.visit(
       [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return swept_box_far(core, lo, hi, d, dn, below); },
       [&](const Triangle& t) {
-        return !swept_triangle_far(core, t, d, dn, below) && tool_distance(core, swept_hull_of(t, d)) < below;
+        return !swept_box_far(core, lo_of(t), hi_of(t), d, dn, below) &&
+               tool_distance(core, swept_hull_of(t, d)) < below;
       });
 }
 
@@ -306,9 +294,9 @@ bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_
 double MeshStencil::clearance_mm(const MachinePoint& p_M, double max_mm) const noexcept {
   const ToolCore core = tool_.at(p_M.v);
   double best = max_mm;
-  bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_distance(core, lo, hi) >= best; },
+  bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_far(core, lo, hi, best); },
              [&](const Triangle& t) {
-               if (triangle_box_distance(core, t) >= best) return false;
+               if (box_far(core, lo_of(t), hi_of(t), best)) return false;
                best = std::min(best, std::max(0.0, tool_distance(core, hull_of(t))));
                return best <= 0.0;
              });
@@ -338,21 +326,22 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   // Candidates are judged with the stricter verification tool, so the
   // search never settles where the final check would refuse it.
   const ToolCore touch_a = verify_tool_.at(a);
+  const ToolCore tool_a = tool_.at(a);
   const double dn = d.norm();
   // Once a contact is known at lam_min, only what comes within `rest` of the
   // tool before it can stop the move sooner (the stop is at most `rest`
   // short of the touch), so the search narrows to the shorter move.
   auto far = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
     if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
-    return lam_min < 1.0 && swept_box_far(tool_.at(a), lo, hi, lam_min * d, lam_min * dn, rest);
+    return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, rest);
   };
   bvh_.visit(far, [&](const Triangle& t) {
-    if (far(t.a.cwiseMin(t.b).cwiseMin(t.c), t.a.cwiseMax(t.b).cwiseMax(t.c))) return false;
+    if (far(lo_of(t), hi_of(t))) return false;
     if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
     // Met on this move, but no sooner than the contact already known
     // when the move up to it keeps `rest` away: one swept test instead
     // of the advancement below.
-    if (lam_min < 1.0 && tool_distance(tool_.at(a), swept_hull_of(t, lam_min * d)) > rest) return false;
+    if (lam_min < 1.0 && tool_distance(tool_a, swept_hull_of(t, lam_min * d)) > rest) return false;
     // Conservative advancement: the distance is convex along a straight
     // translation, so stepping by distance / approach-rate never passes
     // the contact.

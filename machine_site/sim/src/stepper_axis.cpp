@@ -156,9 +156,15 @@ void StepperAxisSim::advance(double t_s, double dt_s) noexcept {
     steps_lost_ += static_cast<std::uint64_t>(d < 0 ? -d : d) * static_cast<std::uint64_t>(period_usteps);
     slip_periods_ = slip;
     if (!first_slip_.seen) {
-      first_slip_ = SlipRecord{true,       t_s,        lag_full_steps(), field_rate_ / spm_,
-                               w_ / spm_,  motor_mm(), table_mm(),       sched_s1_ / spm_ + origin_mm_,
-                               sched_t1_s_};
+      first_slip_ = SlipRecord{.seen = true,
+                               .t_s = t_s,
+                               .lag_full_steps = lag_full_steps(),
+                               .field_rate_mm_s = field_rate_ / spm_,
+                               .rotor_speed_mm_s = w_ / spm_,
+                               .motor_mm = motor_mm(),
+                               .table_mm = table_mm(),
+                               .schedule_target_mm = sched_s1_ / spm_ + origin_mm_,
+                               .schedule_end_s = sched_t1_s_};
     }
   }
 }
