@@ -67,22 +67,58 @@ void expect_limits(const MachineProfile& prof, const std::vector<MachinePoint>& 
 struct Outcome {
   std::vector<MachinePoint> path;
   int collisions{0};
+  // Longest run of steps in which the tool did not move although a short
+  // free move would have brought it nearer the hand: the braking guard may
+  // stop the tool for a step, but a search that cannot leave its start
+  // holds it there for good. (Resting on the surface with the hand inside
+  // the part beneath it is no stall: nothing free is nearer.)
+  int longest_stall{0};
+  int longest_stall_end{-1};
 };
+
+// Whether a free straight move of 0.05 mm from p, in one of 26 directions,
+// ends at least 0.01 mm nearer the hand.
+bool could_approach(const Stencil& st, const Eigen::Vector3d& p, const Eigen::Vector3d& hand) {
+  const double now = (hand - p).norm();
+  for (int i = -1; i <= 1; ++i) {
+    for (int j = -1; j <= 1; ++j) {
+      for (int k = -1; k <= 1; ++k) {
+        if (i == 0 && j == 0 && k == 0) continue;
+        const Eigen::Vector3d q = p + 0.05 * Eigen::Vector3d(i, j, k).normalized();
+        if ((hand - q).norm() > now - 0.01) continue;
+        if (!st.collides(MachinePoint(q)) && !st.sweep_collides(MachinePoint(p), MachinePoint(q))) return true;
+      }
+    }
+  }
+  return false;
+}
 
 Outcome run(const VirtualToolModel& model, const MachinePoint& start, Wander w, int steps) {
   VirtualTool vt;
   vt.p_M = start;
   Outcome o;
   o.path.push_back(vt.p_M);
+  int stall = 0;
   for (int k = 0; k < steps; ++k) {
-    const Status st = model.step(w.next(), model.profile().update_period_s(), vt);
+    const MachinePoint hand = w.next();
+    const Eigen::Vector3d before = vt.p_M.v;
+    const Status st = model.step(hand, model.profile().update_period_s(), vt);
     EXPECT_EQ(st, Status::ok) << "step " << k;
     if (st != Status::ok) break;
     if (vt.has(kCollision)) ++o.collisions;
     o.path.push_back(vt.p_M);
+    stall = vt.p_M.v == before && could_approach(model.stencil(), before, hand.v) ? stall + 1 : 0;
+    if (stall > o.longest_stall) {
+      o.longest_stall = stall;
+      o.longest_stall_end = k;
+    }
   }
   return o;
 }
+
+// A run of this many motionless steps with the hand away is a stuck search,
+// not the braking guard: a guard stop lasts a step or two.
+constexpr int kMaxStallSteps = 10;
 
 void expect_no_penetration(const tmm::MeshStencil& s, const std::vector<MachinePoint>& path, const std::string& what) {
   const tmm::MeshStencil shrunk(s.bvh().triangles(), s.tool().eroded(kPenetrationMm), s.plane_z_mm() - kPenetrationMm,
@@ -290,6 +326,7 @@ TEST_P(HardParts, NeverPenetratesAndKeepsTheLimits) {
     const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
     const Outcome o = run(m, start, w, 4000);
     EXPECT_GT(o.collisions, 200) << part.name;
+    EXPECT_LE(o.longest_stall, kMaxStallSteps) << part.name << ": stuck until step " << o.longest_stall_end;
     expect_limits(prof, o.path, part.name);
     expect_no_penetration(*mesh, o.path, part.name);
   }
@@ -312,7 +349,36 @@ TEST(MillionTriangles, NeverPenetratesAndKeepsTheLimits) {
     const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
     const Outcome o = run(m, start, w, 1500);
     EXPECT_GT(o.collisions, 300);
+    EXPECT_LE(o.longest_stall, kMaxStallSteps) << "stuck until step " << o.longest_stall_end;
     expect_limits(prof, o.path, part.name);
     expect_no_penetration(*mesh, o.path, part.name);
+  }
+}
+
+// The tool keeps following the hand over a curved part. A braking or
+// acceleration-scaled step is checked by sweep_collides() alone, so it can
+// end inside the margin nearest_free() verifies its results with; searched
+// from there with that margin, every move stopped at once and the tool stayed
+// put for good (on this relief within 1400 steps, with every tool).
+TEST(Liveness, TheToolKeepsFollowingTheHandOverACurvedPart) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+  auto block = tmm::testing::wavy_block(50);
+  for (auto& v : block.vertices) v += base;
+  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
+                               ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
+    const auto mesh =
+        std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{block}, tool, base.z(), "relief");
+    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+    for (std::uint32_t seed : {1u, 2u, 3u}) {
+      // Over and into the relief (its top is 3.7 to 8.3 mm above the base).
+      const Wander w(seed, base + Eigen::Vector3d(-20, -20, 2), base + Eigen::Vector3d(20, 20, 7), 0.5);
+      const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, 16.0)));
+      const Outcome o = run(m, start, w, 3000);
+      ASSERT_EQ(o.path.size(), 3001u);
+      EXPECT_GT(o.collisions, 1000) << "seed " << seed;
+      EXPECT_LE(o.longest_stall, kMaxStallSteps) << "seed " << seed << ": stuck until step " << o.longest_stall_end;
+    }
   }
 }

@@ -204,3 +204,43 @@ TEST(Convex, SweptBallBoundIsALowerBoundAndTight) {
   std::printf("stick bound: worst overshoot %.3g mm, worst slack %.3g mm (segment core), %.3g mm (cylinder)\n",
               worst_over, worst_slack_ball, worst_slack_cyl);
 }
+
+// The early-deciding comparison gives the converged comparison's answer, for
+// thresholds just below, at and just above the distance, for segment and
+// cylinder cores, triangles and swept (6-point) hulls, including hulls that
+// touch or pierce the core.
+TEST(Convex, DistanceBelowAgreesWithTheConvergedDistance) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  int cases = 0, near_cases = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const bool cylinder = i % 2 == 1;
+    tmm::ToolCore core{{u(rng), u(rng)}, u(rng), 0.0, cylinder ? 0.3 + std::abs(u(rng)) / 3.0 : 0.0, 0.0};
+    core.z1 = core.z0 + 0.5 + std::abs(u(rng));
+    tmm::PointHull h;
+    h.n = i % 3 == 0 ? 6 : 3;
+    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2.0;
+    const Eigen::Vector3d move(u(rng), u(rng), u(rng));
+    for (int k = 3; k < h.n; ++k) h.p[static_cast<std::size_t>(k)] = h.p[static_cast<std::size_t>(k - 3)] - move;
+    const double dist = tmm::gjk_distance(core, h).distance;
+    for (const double thr :
+         {dist * (1.0 - 1e-3), dist - 1e-6, dist + 1e-6, dist * (1.0 + 1e-3) + 1e-9, 0.5, 1.0, 2.0}) {
+      if (!(thr > 0.0)) continue;
+      ++cases;
+      if (std::abs(thr - dist) < 1e-3) ++near_cases;
+      ASSERT_EQ(tmm::gjk_distance_below(core, h, thr), dist < thr)
+          << "case " << i << " distance " << dist << " threshold " << thr;
+    }
+  }
+  EXPECT_GT(cases, 100000);
+  EXPECT_GT(near_cases, 40000);
+  // A non-positive threshold is never above a distance.
+  tmm::ToolCore core{{0.0, 0.0}, 0.0, 1.0, 0.5, 0.0};
+  tmm::PointHull h;
+  h.n = 3;
+  h.p[0] = Eigen::Vector3d(0, 0, 0.5);
+  h.p[1] = Eigen::Vector3d(0.1, 0, 0.5);
+  h.p[2] = Eigen::Vector3d(0, 0.1, 0.5);
+  EXPECT_FALSE(tmm::gjk_distance_below(core, h, 0.0));
+  EXPECT_TRUE(tmm::gjk_distance_below(core, h, 1e-12));
+}

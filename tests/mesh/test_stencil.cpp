@@ -86,3 +86,39 @@ TEST(MeshStencil, BadInputs) {
   EXPECT_EQ(out, MachinePoint(7, 7, 7));
   EXPECT_TRUE(s.collides(MachinePoint(0, std::numeric_limits<double>::infinity(), 5)));
 }
+
+// A start inside the verification margin but accepted by collides() (a
+// braking step of the analysis can end there): the search must still slide.
+// It used to stop every move at once, so the tool stayed put for good.
+TEST(MeshStencil, SlidesFromAStartInsideTheVerificationMargin) {
+  for (const ToolShape& tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
+    tmm::MeshStencil s({tmm::box_mesh({-10, -10, 0}, {10, 10, 4})}, tool, -100.0, "box");
+    const MachinePoint from(0.0, 0.0, 4.0 - 0.75e-7);  // 75 nm into the top: within collides()' 100 nm
+    ASSERT_FALSE(s.collides(from));
+    MachinePoint out;
+    ASSERT_EQ(s.nearest_free(from, MachinePoint(1.0, 0.3, 3.5), out), Status::ok);
+    EXPECT_GT(std::hypot(out.x() - from.x(), out.y() - from.y()), 1.0) << out.v.transpose();
+    EXPECT_NEAR(out.z(), 4.0, 1e-3);
+    EXPECT_FALSE(s.collides(out));
+    EXPECT_FALSE(s.sweep_collides(from, out));
+  }
+}
+
+// A flat end mill standing in a pocket's corner, its side touching both
+// walls exactly and so also the top edge of the block beyond one of them:
+// pushed down into the corner it must slide down. The normal at that edge
+// used to be the top face's (+z), which forbids every move down, and the tool
+// stayed put (a state the analysis step reached on the deep pocket).
+TEST(MeshStencil, FlatToolSlidesDownAPocketCornerItTouchesExactly) {
+  const auto pocket = tmm::testing::deep_pocket();  // opening x, y in [-2, 2], walls up to z = 14
+  tmm::MeshStencil s(pocket.bodies, flat(1.5, 30.0), -100.0, "pocket");
+  const MachinePoint from(-0.5, 0.5, 12.98);  // side on x = -2 and on y = 2
+  ASSERT_FALSE(s.collides(from));
+  MachinePoint out;
+  ASSERT_EQ(s.nearest_free(from, MachinePoint(-0.58, 0.6, 12.73), out), Status::ok);
+  EXPECT_NEAR(out.z(), 12.73, 1e-3) << out.v.transpose();
+  EXPECT_NEAR(out.x(), -0.5, 1e-3);
+  EXPECT_NEAR(out.y(), 0.5, 1e-3);
+  EXPECT_FALSE(s.collides(out));
+  EXPECT_FALSE(s.sweep_collides(from, out));
+}

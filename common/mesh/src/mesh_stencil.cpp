@@ -14,13 +14,11 @@ constexpr double kTouchMm = 1e-7;
 // Distances at or below this count as contact in the tests below.
 constexpr double kContactEpsMm = 1e-12;
 
-// Whether the tool (core grown by its margin) is at least `threshold` from a
-// box. Both are a 2-D set times a z-interval, so the distance splits into a
-// horizontal and a vertical part; it is compared squared, without the square
-// roots, because every node of every traversal makes this test.
-bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double threshold) {
-  const double reach = threshold + c.margin;
-  if (reach <= 0.0) return true;
+// Squared distance between the core (without its margin) and a box. Both
+// are a 2-D set times a z-interval, so the distance splits into a horizontal
+// and a vertical part. It stays squared, without the square roots, because
+// every node of every traversal makes this test.
+double box_gap2(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
   const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
   const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
@@ -29,7 +27,14 @@ bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d
     const double gxy = std::max(0.0, std::sqrt(gxy2) - c.a);
     gxy2 = gxy * gxy;
   }
-  return gxy2 + gz * gz >= reach * reach;
+  return gxy2 + gz * gz;
+}
+
+// Whether the tool (core grown by its margin) is at least `threshold` from a box.
+bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double threshold) {
+  const double reach = threshold + c.margin;
+  if (reach <= 0.0) return true;
+  return box_gap2(c, lo, hi) >= reach * reach;
 }
 
 // The same bound for a box (its centre and half-diagonal).
@@ -39,10 +44,15 @@ double swept_box_lower_bound(const ToolCore& c, const Eigen::Vector3d& lo, const
 }
 
 // Swept-box rejection: the box grown by the move, and, when the move is
-// long against the box, the stick bound as well.
+// long against the box, the stick bound as well. `gap2`, when given, gets
+// the grown box's squared gap (box_gap2), an ordering key for the walk.
 bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& d,
-                   double d_norm, double threshold) {
-  if (box_far(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d), threshold)) return true;
+                   double d_norm, double threshold, double* gap2 = nullptr) {
+  const double reach = threshold + c.margin;
+  if (reach <= 0.0) return true;
+  const double g2 = box_gap2(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d));
+  if (gap2) *gap2 = g2;
+  if (g2 >= reach * reach) return true;
   // Worth its cost only when the move is long against the box.
   return d_norm > 2.0 * (hi - lo).norm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
 }
@@ -81,6 +91,37 @@ double tool_distance(const ToolCore& c, const PointHull& h) {
   return gjk_distance(c, h).distance - c.margin;
 }
 
+// tool_distance(c, h) < threshold, settled as early as GJK's bounds allow.
+bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm) {
+  return gjk_distance_below(c, h, threshold_mm + c.margin);
+}
+
+// The contact normal (C-space, away from the triangle) of a core at core
+// distance g.distance from it: GJK's separation direction. A core that
+// touches (a flat end mill has no margin, so it touches with its core) gives
+// that direction only to 1e-9 mm over a vanishing gap, or none: at an edge
+// the valid normals fill a cone, and the face normal, the old fallback, is
+// the wrong one when the tool touches the edge with its side (it forbids
+// sliding down the other face, and the tool stayed put). So a core closer
+// than 1e-7 mm takes the direction from a copy shrunk by 1e-5 mm, where the
+// gap is defined and the direction good to 1e-4 rad; only a deeper overlap
+// falls back to the face normal.
+Eigen::Vector3d contact_normal(const ToolCore& c, const PointHull& h, const GjkResult& g, const Triangle& t) {
+  constexpr double kTrustMm = 1e-7;
+  constexpr double kShrinkMm = 1e-5;
+  if (g.distance >= kTrustMm && g.separation.norm() > 1e-12) return g.separation.normalized();
+  ToolCore shrunk = c;
+  shrunk.a = std::max(0.0, c.a - kShrinkMm);
+  shrunk.z0 += kShrinkMm;
+  shrunk.z1 -= kShrinkMm;
+  const GjkResult gs = gjk_distance(shrunk, h);
+  if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return gs.separation.normalized();
+  Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
+  const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
+  if (fn.dot(centre - t.a) < 0.0) fn = -fn;
+  return fn;
+}
+
 // Smallest-norm correction of target onto {y : n_i . (y - x) >= 0}: tries
 // every active set (at most 3 planes, so 8 sets) and keeps the nearest
 // feasible projection.
@@ -108,9 +149,16 @@ Eigen::Vector3d project_onto_cone(const Eigen::Vector3d& target, const Eigen::Ve
       const Eigen::Vector3d mu = gm.inverse() * rhs;
       y = target - nm * mu;
     }
+    // Feasible up to an angle of 1e-4 rad: two triangles that share the edge
+    // or vertex the tool touches give the same normal up to GJK's accuracy
+    // (for a flat end mill 1e-9 mm over a 2e-5 mm gap, so 5e-5 rad), and
+    // judged exactly each would refuse the other's projection, leaving only
+    // the start: the tool would stay put on a convex edge. The goal only
+    // steers the next move; first_contact() checks that move exactly.
+    const double slack = 1e-4 * (y - x).norm() + 1e-12;
     bool feasible = true;
     for (int i = 0; i < count; ++i) {
-      if (n[static_cast<std::size_t>(i)].dot(y - x) < -1e-12) feasible = false;
+      if (n[static_cast<std::size_t>(i)].dot(y - x) < -slack) feasible = false;
     }
     if (!feasible) continue;
     const double d2 = (y - target).squaredNorm();
@@ -192,10 +240,16 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
-  return bvh_.visit([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return box_far(core, lo, hi, below); },
-                    [&](const Triangle& t) {
-                      return !box_far(core, lo_of(t), hi_of(t), below) && tool_distance(core, hull_of(t)) < below;
-                    });
+  const double reach2 = (below + core.margin) * (below + core.margin);
+  auto leaf = [&](const Triangle& t) {
+    return !box_far(core, lo_of(t), hi_of(t), below) && tool_closer_than(core, hull_of(t), below);
+  };
+  return bvh_.visit_ordered(
+      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double& key) {
+        key = box_gap2(core, lo, hi);
+        return key >= reach2;
+      },
+      leaf);
 }
 
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept {
@@ -207,12 +261,12 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
   const double dn = d.norm();
-  return bvh_.visit(
-      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return swept_box_far(core, lo, hi, d, dn, below); },
-      [&](const Triangle& t) {
-        return !swept_box_far(core, lo_of(t), hi_of(t), d, dn, below) &&
-               tool_distance(core, swept_hull_of(t, d)) < below;
-      });
+  auto leaf = [&](const Triangle& t) {
+    return !swept_box_far(core, lo_of(t), hi_of(t), d, dn, below) && tool_closer_than(core, swept_hull_of(t, d), below);
+  };
+  return bvh_.visit_ordered([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                double& key) { return swept_box_far(core, lo, hi, d, dn, below, &key); },
+                            leaf);
 }
 
 bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
@@ -303,8 +357,8 @@ double MeshStencil::clearance_mm(const MachinePoint& p_M, double max_mm) const n
   return best;
 }
 
-double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Eigen::Vector3d& normal,
-                                  const Triangle*& hit) const noexcept {
+double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const SearchTools& tools,
+                                  Eigen::Vector3d& normal, const Triangle*& hit) const noexcept {
   hit = nullptr;
   // Only what the move would really penetrate (beyond the touch tolerance)
   // stops it: sliding along a face, or onto the next facet of the same flat
@@ -323,10 +377,11 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       normal = Eigen::Vector3d::UnitZ();
     }
   }
-  // Candidates are judged with the stricter verification tool, so the
-  // search never settles where the final check would refuse it.
-  const ToolCore touch_a = verify_tool_.at(a);
-  const ToolCore tool_a = tool_.at(a);
+  // Candidates are judged with the tool the final check uses (the
+  // verification tool, stricter than collides()), so the search never
+  // settles where that check would refuse it.
+  const ToolCore touch_a = tools.judge->at(a);
+  const ToolCore tool_a = tools.advance->at(a);
   const double dn = d.norm();
   // Once a contact is known at lam_min, only what comes within `rest` of the
   // tool before it can stop the move sooner (the stop is at most `rest`
@@ -335,13 +390,19 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
     return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, rest);
   };
-  bvh_.visit(far, [&](const Triangle& t) {
+  // Nearest boxes first: the contact found there narrows the search early.
+  auto cull = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double& key) {
+    if (far(lo, hi)) return true;
+    key = box_gap2(tool_a, lo, hi);
+    return false;
+  };
+  auto leaf = [&](const Triangle& t) {
     if (far(lo_of(t), hi_of(t))) return false;
-    if (tool_distance(touch_a, swept_hull_of(t, d)) >= kContactEpsMm) return false;
+    if (!tool_closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm)) return false;
     // Met on this move, but no sooner than the contact already known
     // when the move up to it keeps `rest` away: one swept test instead
     // of the advancement below.
-    if (lam_min < 1.0 && tool_distance(tool_a, swept_hull_of(t, lam_min * d)) > rest) return false;
+    if (lam_min < 1.0 && !tool_closer_than(tool_a, swept_hull_of(t, lam_min * d), rest)) return false;
     // Conservative advancement: the distance is convex along a straight
     // translation, so stepping by distance / approach-rate never passes
     // the contact.
@@ -350,20 +411,11 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     double stop = rest;
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
     for (int k = 0; k < 24; ++k) {
-      const ToolCore c = tool_.at(a + lam * d);
+      const ToolCore c = tools.advance->at(a + lam * d);
       const GjkResult g = gjk_distance(c, h);
       const double f = g.distance - c.margin;
       if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
-      const Eigen::Vector3d sep = g.separation;
-      if (g.distance > 1e-12 && sep.norm() > 1e-12) {
-        n = sep.normalized();
-      } else {
-        // Overlapping core (only possible within the tolerance): use the face normal.
-        Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
-        const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
-        if (fn.dot(centre - t.a) < 0.0) fn = -fn;
-        n = fn;
-      }
+      n = contact_normal(c, h, g, t);
       // The distance is convex along the move: once it is not
       // decreasing it never will, so this triangle is never met.
       // A move projected onto a contact plane keeps a rounding-level
@@ -388,7 +440,8 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       hit = &t;
     }
     return false;
-  });
+  };
+  bvh_.visit_ordered(cull, leaf);
   return lam_min;
 }
 
@@ -400,7 +453,24 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // The start is accepted up to 1e-6 mm of overlap: results are verified
   // with a margin, but GJK near flat (tangent) configurations is only good
   // to ~1e-7 mm, and refusing a start that close would freeze the tool.
-  if (from.z() < plane_z_mm_ - kTouchMm || surface_hit(from, start_tool_)) return Status::infeasible;
+  if (from.z() < plane_z_mm_ - kTouchMm) return Status::infeasible;
+  // A start that collides() accepts may still lie inside the verification
+  // margin: a step the analysis takes off the verified chord (a braking step,
+  // a velocity change the acceleration limit scaled) is checked by
+  // sweep_collides() alone. Searched with the verification tool, every move
+  // from there would stop at once and the tool would stay put for good, so
+  // such a start is searched with the loosest tool that is free there; the
+  // search's stops, a skin away, bring the tool back outside the margin.
+  SearchTools tools{&verify_tool_, &tool_};
+  if (surface_hit(from, verify_tool_)) {
+    if (!surface_hit(from, touch_tool_)) {
+      tools = SearchTools{&touch_tool_, &touch_tool_};
+    } else if (!surface_hit(from, start_tool_)) {
+      tools = SearchTools{&start_tool_, &start_tool_};
+    } else {
+      return Status::infeasible;
+    }
+  }
   Eigen::Vector3d x = from;
   Eigen::Vector3d goal = target;
   // Contacts met so far: a normal and what it belongs to (a triangle, or the
@@ -418,13 +488,13 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // surface turned under the move, which sizes the lift below.
   Eigen::Vector3d first_normal = Eigen::Vector3d::Zero();
   auto still_touching = [&](const Eigen::Vector3d& at, const Triangle* owner) {
-    return owner ? tool_distance(tool_.at(at), hull_of(*owner)) <= active_mm : at.z() - plane_z_mm_ <= active_mm;
+    return owner ? tool_closer_than(tool_.at(at), hull_of(*owner), active_mm) : at.z() - plane_z_mm_ <= active_mm;
   };
   for (int it = 0; it < opt_.max_iterations; ++it) {
     if ((goal - x).squaredNorm() < 1e-24) break;
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
     const Triangle* owner = nullptr;
-    const double lam = first_contact(x, goal, n, owner);
+    const double lam = first_contact(x, goal, tools, n, owner);
     const bool reached = lam >= 1.0;
     x = reached ? goal : Eigen::Vector3d(x + lam * (goal - x));
     if (nw < static_cast<int>(waypoints.size())) waypoints[static_cast<std::size_t>(nw++)] = x;
@@ -458,18 +528,18 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // chord dips in by its sagitta: lift the end off the surface along the
   // contact normal just enough (bisected to a few percent), or, if that
   // fails, stop at the chord's first contact, whichever is nearer the target.
-  if (swept_hit(from, x, verify_tool_)) {
+  if (swept_hit(from, x, *tools.judge)) {
     Eigen::Vector3d n;
     const Triangle* owner = nullptr;
-    const double lam = first_contact(from, x, n, owner);
+    const double lam = first_contact(from, x, tools, n, owner);
     Eigen::Vector3d best = from + lam * (x - from);
-    if (swept_hit(from, best, verify_tool_)) best = from;
+    if (swept_hit(from, best, *tools.judge)) best = from;
     Eigen::Vector3d up = Eigen::Vector3d::Zero();
     for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
     if (up.squaredNorm() > 1e-12) {
       up.normalize();
       // swept_hit tests the end on its own as well.
-      auto clear = [&](double h) { return !swept_hit(from, x + h * up, verify_tool_); };
+      auto clear = [&](double h) { return !swept_hit(from, x + h * up, *tools.judge); };
       const double reach = (x - from).norm();
       // First guess: the sagitta of a chord of `reach` over an arc that
       // turns by the angle between the first and the last contact normals,
@@ -498,7 +568,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     for (int i = nw - 2; i >= 0; --i) {
       const Eigen::Vector3d& q = waypoints[static_cast<std::size_t>(i)];
       if ((q - target).squaredNorm() >= (best - target).squaredNorm()) continue;
-      if (!swept_hit(from, q, verify_tool_)) {
+      if (!swept_hit(from, q, *tools.judge)) {
         best = q;
         break;
       }

@@ -299,9 +299,22 @@ inline bool closest_on_simplex_regions(std::array<Eigen::Vector3d, 4>& w, std::a
 
 }  // namespace detail
 
-// Distance between the core (without its margin) and the hull. Returns 0 when
-// they intersect. Accurate to `tol_mm`.
-inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, double tol_mm = 1e-9) {
+// How a GJK run ended: converged to the tolerance, or stopped early because
+// its bounds already settled a comparison with a threshold.
+enum class GjkEnd { converged, below, not_below };
+
+namespace detail {
+
+// GJK between the core (without its margin) and the hull. With a positive
+// `threshold_mm` it stops as soon as the question "is the distance below the
+// threshold?" is settled: |v| is the distance between two points of the two
+// sets, an upper bound, and v.w / |v| is the gap of a separating plane, a
+// lower bound. Either crossing the threshold decides; most triangles a
+// traversal reaches are settled in one or two iterations that way, where
+// converging to the tolerance takes many (a flat end mill over a level facet
+// circles its rim). An undecided run ends as gjk_distance does, so the
+// answer is the same as comparing the converged distance.
+inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm, double threshold_mm, GjkResult& r) {
   std::array<Eigen::Vector3d, 4> w, a, b;
   std::array<double, 4> lambda{1.0, 0.0, 0.0, 0.0};
   int n = 1;
@@ -310,20 +323,30 @@ inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, doubl
   b[0] = hull.p[0];
   w[0] = a[0] - b[0];
   Eigen::Vector3d v = w[0];
-  GjkResult r;
+  const bool decide = threshold_mm > 0.0;
+  const double threshold2 = decide ? threshold_mm * threshold_mm : 0.0;
   for (int iter = 0; iter < 64; ++iter) {
     const double vv = v.squaredNorm();
     if (vv < 1e-24) {
       r.distance = 0.0;
-      return r;
+      return GjkEnd::converged;
+    }
+    if (vv < threshold2) {
+      r.distance = std::sqrt(vv);
+      return GjkEnd::below;
     }
     const Eigen::Vector3d d = -v;
     const Eigen::Vector3d sa = core.support(d);
     const Eigen::Vector3d sb = hull.support(v);
     const Eigen::Vector3d ww = sa - sb;
-    // |v| - (v.w)/|v| bounds the error of |v| as the distance.
     const double vn = std::sqrt(vv);
-    if (vn - v.dot(ww) / vn <= tol_mm) break;
+    const double gap = v.dot(ww) / vn;
+    if (decide && gap >= threshold_mm) {
+      r.distance = gap;
+      return GjkEnd::not_below;
+    }
+    // |v| - (v.w)/|v| bounds the error of |v| as the distance.
+    if (vn - gap <= tol_mm) break;
     bool dup = false;
     for (int i = 0; i < n; ++i) {
       if ((w[static_cast<std::size_t>(i)] - ww).squaredNorm() < 1e-28) dup = true;
@@ -344,7 +367,7 @@ inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, doubl
     if (ok && n == 4) {
       // The origin is inside the tetrahedron.
       r.distance = 0.0;
-      return r;
+      return GjkEnd::converged;
     }
     if (!ok || nv.squaredNorm() >= vv) {  // no progress: numerically converged
       w = w0;
@@ -364,7 +387,27 @@ inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, doubl
     r.on_core += lambda[static_cast<std::size_t>(i)] * a[static_cast<std::size_t>(i)];
     r.on_hull += lambda[static_cast<std::size_t>(i)] * b[static_cast<std::size_t>(i)];
   }
+  return GjkEnd::converged;
+}
+
+}  // namespace detail
+
+// Distance between the core (without its margin) and the hull. Returns 0 when
+// they intersect. Accurate to `tol_mm`.
+inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, double tol_mm = 1e-9) {
+  GjkResult r;
+  detail::gjk_run(core, hull, tol_mm, 0.0, r);
   return r;
+}
+
+// Whether the distance between the core and the hull is below threshold_mm:
+// the same answer as comparing gjk_distance(core, hull, tol_mm).distance, but
+// settled by GJK's own bounds as soon as they allow.
+inline bool gjk_distance_below(const ToolCore& core, const PointHull& hull, double threshold_mm, double tol_mm = 1e-9) {
+  if (!(threshold_mm > 0.0)) return false;
+  GjkResult r;
+  const GjkEnd end = detail::gjk_run(core, hull, tol_mm, threshold_mm, r);
+  return end == GjkEnd::below || (end == GjkEnd::converged && r.distance < threshold_mm);
 }
 
 // Distance from a point to the core (0 inside it).

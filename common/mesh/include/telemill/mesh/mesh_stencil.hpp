@@ -76,11 +76,17 @@ class MeshStencil final : public Stencil {
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept;
+  // The tools one search uses: `judge` decides what a move meets and checks
+  // the results, `advance` measures the distances that stop a move.
+  struct SearchTools {
+    const ToolModel* judge;
+    const ToolModel* advance;
+  };
   // First contact along a -> b: fraction of the move that is free and the
   // contact normal there (C-space, pointing away from the obstacle).
   // `hit` is the triangle met (null for the plane or no contact).
-  double first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Eigen::Vector3d& normal,
-                       const Triangle*& hit) const noexcept;
+  double first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const SearchTools& tools,
+                       Eigen::Vector3d& normal, const Triangle*& hit) const noexcept;
 
   TriangleBvh bvh_;
   ToolModel tool_;

@@ -61,6 +61,46 @@ class TriangleBvh {
     return false;
   }
 
+  // The same walk, nearest first: cull(lo, hi, key) rejects a box or sets a
+  // key, and of two children the one with the smaller key is walked first.
+  // A search that narrows as it finds (the first contact along a move) then
+  // meets its answer early and prunes the rest.
+  template <typename Cull, typename Leaf>
+  bool visit_ordered(Cull&& cull, Leaf&& leaf) const noexcept {
+    if (nodes_.empty()) return false;
+    double key = 0.0;
+    if (cull(nodes_[0].lo, nodes_[0].hi, key)) return false;
+    std::array<std::uint32_t, kMaxDepth> stack{};
+    int top = 0;
+    stack[static_cast<std::size_t>(top++)] = 0;
+    while (top > 0) {
+      const std::uint32_t index = stack[static_cast<std::size_t>(--top)];
+      const BvhNode& nd = nodes_[index];
+      if (nd.count > 0) {
+        for (std::uint32_t i = 0; i < nd.count; ++i) {
+          if (leaf(tris_[nd.first_or_right + i])) return true;
+        }
+        continue;
+      }
+      // Children are culled when their parent is opened, so with what the
+      // search knows by then.
+      const std::uint32_t left = index + 1, right = nd.first_or_right;
+      double kl = 0.0, kr = 0.0;
+      const bool keep_l = !cull(nodes_[left].lo, nodes_[left].hi, kl);
+      const bool keep_r = !cull(nodes_[right].lo, nodes_[right].hi, kr);
+      if (keep_l && keep_r) {
+        const bool left_first = kl <= kr;
+        stack[static_cast<std::size_t>(top++)] = left_first ? right : left;
+        stack[static_cast<std::size_t>(top++)] = left_first ? left : right;
+      } else if (keep_l) {
+        stack[static_cast<std::size_t>(top++)] = left;
+      } else if (keep_r) {
+        stack[static_cast<std::size_t>(top++)] = right;
+      }
+    }
+    return false;
+  }
+
  private:
   std::uint32_t build(std::uint32_t first, std::uint32_t count, std::vector<Eigen::Vector3d>& centroids, int depth);
 
