@@ -20,8 +20,11 @@ namespace telemill {
 
 namespace {
 
-// Bisection steps between the brake-only step and a rejected candidate.
+// Bisection steps between the brake-only step and a rejected candidate, at
+// most; it stops sooner once the bracket is shorter than a sixteenth of the
+// machine's finest step (a step found closer than that moves no motor).
 constexpr int kGuardBisections = 12;
+constexpr double kGuardStepFraction = 1.0 / 16.0;
 // Longest period accepted: beyond it the speed/acceleration model of one
 // straight move per period stops meaning anything for a real machine.
 constexpr double kMaxPeriod_s = 10.0;
@@ -53,6 +56,9 @@ VirtualToolModel::VirtualToolModel(const MachineProfile& profile, std::shared_pt
                                    ContactModel contact)
     : profile_(profile), stencil_(std::move(stencil)), contact_(contact) {
   check_profile(profile_);
+  double finest_steps_per_mm = 0.0;
+  for (const AxisProfile& a : profile_.axis) finest_steps_per_mm = std::max(finest_steps_per_mm, a.steps_per_mm);
+  guard_tolerance_mm_ = finest_steps_per_mm > 0.0 ? kGuardStepFraction / finest_steps_per_mm : 0.0;
   if (!stencil_) throw std::invalid_argument("VirtualToolModel: the stencil must not be null");
   if (contact_ != ContactModel::sticking && contact_ != ContactModel::sliding) {
     throw std::invalid_argument("VirtualToolModel: unknown contact model");
@@ -164,7 +170,8 @@ Status VirtualToolModel::step(const MachinePoint& target_M, double period_s, Vir
     const Eigen::Vector3d ds = s - sb;
     double lo = 0.0;
     double hi = 1.0;
-    for (int it = 0; it < kGuardBisections; ++it) {
+    const double ds_mm = ds.norm();
+    for (int it = 0; it < kGuardBisections && (hi - lo) * ds_mm > guard_tolerance_mm_; ++it) {
       const double mid = 0.5 * (lo + hi);
       if (step_is_safe(*stencil_, env, lim, p, sb + ds * mid)) {
         lo = mid;

@@ -1,13 +1,17 @@
 // Percentile harness (not a test: the machine is shared, so it prints
 // measurements and asserts nothing).
 //
-//   bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N] [--tool ball|flat]
+//   bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N] [--tool ball|flat] [--rate-hz F]
 //
 // For each part (a wavy relief of about 10k, 100k and 1M triangles) and tool
 // (ball and flat end mill, 1.5 mm radius, 30 mm long):
 //   - the analysis step (VirtualToolModel::step: speed-limit, decollide,
-//     speed-limit, with the braking guard) on a haptic trajectory that keeps
-//     pressing into the surface: median, p99 and max per step;
+//     speed-limit, with the braking guard, at the profile's rate or at
+//     --rate-hz), from fixed resting states and on a haptic trajectory that
+//     wanders over and into the surface: median, p99 and max per step; for
+//     the wander also how many steps left the tool where it was although the
+//     hand was more than 0.5 mm away (a tool stuck on the surface makes
+//     cheap steps, so a benchmark must say so);
 //   - a plain FCL nearest-distance query (capsule or cylinder against the
 //     same part as BVHModel<OBBRSS>) at the same tool positions;
 //   - the ratio of the two medians.
@@ -76,7 +80,8 @@ std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fcl_model(const tmm::TriangleMesh& 
   return model;
 }
 
-void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, const std::string& only_tool) {
+void run_part(int cells, const MachineProfile& prof, double period_s, int steps, bool with_fcl,
+              const std::string& only_tool) {
   const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
   const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
   const auto mesh = relief(cells, base);
@@ -102,12 +107,14 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, c
     std::vector<double> step_us;
     std::vector<MachinePoint> poses;
     int contacts = 0;
+    int motionless = 0;
     for (int k = 0; k < steps + 200; ++k) {
       if (k % 60 == 0) goal = base + Eigen::Vector3d(-20 + 40 * u(rng), -20 + 40 * u(rng), 2.0 + 5.0 * u(rng));
       const Eigen::Vector3d d = goal - haptic;
       if (d.norm() > 1e-9) haptic += d * (std::min(d.norm(), 0.5) / d.norm());
+      const Eigen::Vector3d before = vt.p_M.v;
       const auto s0 = Clock::now();
-      const Status st = model.step(MachinePoint(haptic), prof.update_period_s(), vt);
+      const Status st = model.step(MachinePoint(haptic), period_s, vt);
       const double us = std::chrono::duration<double, std::micro>(Clock::now() - s0).count();
       if (st != Status::ok) {
         std::printf("  step %d failed: %s\n", k, std::string(to_string(st)).c_str());
@@ -117,6 +124,7 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, c
         step_us.push_back(us);
         poses.push_back(vt.p_M);
         contacts += vt.has(kCollision);
+        motionless += vt.p_M.v == before && (haptic - before).norm() > 0.5;
       }
     }
     // The same steps from fixed states: the tool resting on the surface
@@ -128,7 +136,7 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, c
     {
       std::mt19937 frng(11);
       std::vector<double> fixed_us;
-      const double max_step = prof.max_speed_mm_s().x() * prof.update_period_s();
+      const double max_step = prof.max_speed_mm_s().x() * period_s;
       const int fixed_n = std::max(200, steps / 2);
       for (int k = 0; k < fixed_n; ++k) {
         const double x = base.x() - 20 + 40 * u(frng), y = base.y() - 20 + 40 * u(frng);
@@ -144,7 +152,7 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, c
         st.step_M = MachineVec(Eigen::Vector3d(dir * (0.5 * max_step * u(frng))));
         const MachinePoint target(Eigen::Vector3d(st.p_M.v + dir * 0.5 + Eigen::Vector3d(0, 0, -0.3)));
         const auto s0 = Clock::now();
-        const Status st_status = model.step(target, prof.update_period_s(), st);
+        const Status st_status = model.step(target, period_s, st);
         fixed_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
         if (st_status != Status::ok) {
           std::printf("  fixed step %d failed: %s\n", k, std::string(to_string(st_status)).c_str());
@@ -158,10 +166,10 @@ void run_part(int cells, const MachineProfile& prof, int steps, bool with_fcl, c
     }
     const Stats s = stats(step_us);
     std::printf(
-        "%9zu triangles  %-4s  analysis step: median %8.1f us  p99 %8.1f us  max %8.1f us  (%d steps, %d in "
-        "contact; stencil build %.2f s)\n",
+        "%9zu triangles  %-4s  wander steps:        median %8.1f us  p99 %8.1f us  max %8.1f us  (%d steps, %d in "
+        "contact, %d motionless with the hand away; stencil build %.2f s)\n",
         mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", s.median_us, s.p99_us, s.max_us,
-        static_cast<int>(step_us.size()), contacts, build_s);
+        static_cast<int>(step_us.size()), contacts, motionless, build_s);
     if (with_fcl) {
       std::shared_ptr<fcl::CollisionGeometryd> shape;
       double lift = 0.0;
@@ -222,6 +230,7 @@ void load_time(const MachineProfile& prof, int cells) {
 
 int main(int argc, char** argv) {
   bool quick = false, with_fcl = true, with_load = true;
+  double rate_hz = 0.0;
   std::vector<int> parts{50, 158, 500};
   std::string tool;
   for (int i = 1; i < argc; ++i) {
@@ -236,18 +245,25 @@ int main(int argc, char** argv) {
       parts = {std::stoi(argv[++i])};
     } else if (a == "--tool" && i + 1 < argc) {
       tool = argv[++i];
+    } else if (a == "--rate-hz" && i + 1 < argc) {
+      rate_hz = std::stod(argv[++i]);
+      if (!(rate_hz > 0.0 && rate_hz <= 100000.0)) {
+        std::fprintf(stderr, "bench_mesh: --rate-hz must be in (0, 100000], got %s\n", argv[i]);
+        return 2;
+      }
     } else {
       std::fprintf(stderr,
                    "usage: bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N (relief N x N x 4 "
-                   "triangles)] [--tool ball|flat]\n");
+                   "triangles)] [--tool ball|flat] [--rate-hz F (analysis rate; default the profile's)]\n");
       return 2;
     }
   }
   const MachineProfile prof = machine_profile_by_name("hobby-router");
-  std::printf("bench_mesh: profile %s (%.0f Hz, %.0f mm/s), relief 50 x 50 mm\n", prof.name.c_str(),
-              prof.update_rate_hz, prof.max_speed_mm_s().x());
+  const double period_s = rate_hz > 0.0 ? 1.0 / rate_hz : prof.update_period_s();
+  std::printf("bench_mesh: profile %s (%.0f mm/s), analysis at %.0f Hz, relief 50 x 50 mm\n", prof.name.c_str(),
+              prof.max_speed_mm_s().x(), 1.0 / period_s);
   if (with_load) load_time(prof, 500);
   const int steps = quick ? 500 : 3000;
-  for (int cells : parts) run_part(cells, prof, steps, with_fcl, tool);
+  for (int cells : parts) run_part(cells, prof, period_s, steps, with_fcl, tool);
   return 0;
 }

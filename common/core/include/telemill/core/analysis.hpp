@@ -37,6 +37,7 @@ class VirtualToolModel {
   MachineProfile profile_;
   std::shared_ptr<const Stencil> stencil_;
   ContactModel contact_;
+  double guard_tolerance_mm_{0.0};  // braking guard: bracket width at which bisection stops
 };
 
 }  // namespace telemill
