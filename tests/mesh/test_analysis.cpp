@@ -229,6 +229,7 @@ TEST_P(BumpAgreement, MeshRemediationMatchesTheAnalyticOne) {
   const MachinePoint start(c.x(), c.y(), c.z() + R + 8.0);
   const int steps = 800;
   const Outcome oa = run(a, start, w, steps);
+  EXPECT_LE(oa.longest_stall, kMaxStallSteps) << "analytic: stuck until step " << oa.longest_stall_end;
   ASSERT_EQ(oa.path.size(), static_cast<std::size_t>(steps) + 1);
   const Agreement g = compare(prof, *analytic, *mesh, oa.path, haptic_points(w, steps),
                               [&](const Eigen::Vector3d& p) { return sphere_clearance(info, p); });
@@ -256,6 +257,7 @@ TEST_P(BumpAgreement, MeshRemediationMatchesTheAnalyticOne) {
       GetParam(), chord, g.contacts, g.worst_excess_mm, g.worst_penetration_mm, g.median_offset_mm, g.p95_excess_mm);
   // The full analysis step on the mesh keeps the limits and never penetrates.
   const Outcome om = run(m, start, w, steps);
+  EXPECT_LE(om.longest_stall, kMaxStallSteps) << "mesh: stuck until step " << om.longest_stall_end;
   EXPECT_GT(om.collisions, 150);
   expect_limits(prof, om.path, GetParam());
   expect_no_penetration(*mesh, om.path, GetParam());
@@ -283,6 +285,7 @@ TEST(ThinWallAgreement, MeshWallStopsLikeTheAnalyticWall) {
   const MachinePoint start(lo.x() - 3.0, 0.5 * (lo.y() + hi.y()), hi.z() - 2.0);
   const int steps = 2000;
   const Outcome oa = run(a, start, w, steps);
+  EXPECT_LE(oa.longest_stall, kMaxStallSteps) << "analytic: stuck until step " << oa.longest_stall_end;
   ASSERT_EQ(oa.path.size(), static_cast<std::size_t>(steps) + 1);
   const Eigen::Vector3d wlo = info.wall_min_M.v, whi = info.wall_max_M.v;
   const double r = info.tool.radius_mm;
@@ -299,6 +302,7 @@ TEST(ThinWallAgreement, MeshWallStopsLikeTheAnalyticWall) {
   EXPECT_LE(g.worst_penetration_mm, 1e-6);
   EXPECT_LE(g.median_offset_mm, 1e-4);
   const Outcome om = run(m, start, w, steps);
+  EXPECT_LE(om.longest_stall, kMaxStallSteps) << "mesh: stuck until step " << om.longest_stall_end;
   EXPECT_GT(om.collisions, 100);
   for (const auto& p : om.path) ASSERT_LT(p.x(), lo.x()) << "crossed the wall";
   expect_limits(prof, om.path, "thin wall");
