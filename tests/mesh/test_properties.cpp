@@ -6,6 +6,7 @@
 // move is free.
 #include <gtest/gtest.h>
 
+#include <iomanip>
 #include <random>
 
 #include "telemill/mesh/mesh_stencil.hpp"
@@ -64,7 +65,8 @@ WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std:
     if (st != Status::ok) break;
     const bool straight_free = !s.sweep_collides(vt, target);
     if (straight_free) {
-      EXPECT_EQ(out, target) << part.name << " step " << k;
+      EXPECT_EQ(out, target) << part.name << " step " << k << std::setprecision(17) << " vt " << vt.x() << " " << vt.y()
+                             << " " << vt.z() << " target " << target.x() << " " << target.y() << " " << target.z();
     } else {
       ++run.contacts;
     }

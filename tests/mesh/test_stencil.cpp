@@ -4,6 +4,7 @@
 #include <limits>
 #include <random>
 
+#include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
 #include "test_parts.hpp"
 
@@ -119,6 +120,45 @@ TEST(MeshStencil, FlatToolSlidesDownAPocketCornerItTouchesExactly) {
   EXPECT_NEAR(out.z(), 12.73, 1e-3) << out.v.transpose();
   EXPECT_NEAR(out.x(), -0.5, 1e-3);
   EXPECT_NEAR(out.y(), 0.5, 1e-3);
+  EXPECT_FALSE(s.collides(out));
+  EXPECT_FALSE(s.sweep_collides(from, out));
+}
+
+// A flat end mill whose side touches a pocket's wall with its bottom 1.2e-7 mm
+// below the wall's top edge, rising off the rim over the wall: the straight
+// move is free by sweep_collides(), so it is the answer. The search alone,
+// judging with the stricter verification margin, refused it at the start.
+TEST(MeshStencil, AFreeStraightMoveIsTheAnswer) {
+  const auto pocket = tmm::testing::deep_pocket();
+  tmm::MeshStencil s(pocket.bodies, flat(1.5, 30.0), -100.0, "pocket");
+  const MachinePoint from(-0.29297402489079805, -0.49999999996728667, 13.999999878779398);
+  const MachinePoint target(-0.30710164797720635, -0.54999999996728666, 14.049999878779399);
+  ASSERT_FALSE(s.collides(from));
+  ASSERT_FALSE(s.sweep_collides(from, target));
+  MachinePoint out;
+  ASSERT_EQ(s.nearest_free(from, target, out), Status::ok);
+  EXPECT_EQ(out, target);
+}
+
+// A flat end mill resting on two nearly coplanar facets of a curved relief:
+// the projection onto both planes is their line of intersection, which the
+// normal equations cannot give for planes 1e-5 rad apart. With only the
+// single planes, each goal crossed the other plane by a hair and the tool
+// stayed put (a state the analysis reached on the relief).
+TEST(MeshStencil, FlatToolSlidesOnTwoNearlyCoplanarFacets) {
+  const telemill::MachineProfile prof = telemill::machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+  auto block = tmm::testing::wavy_block(50);
+  for (auto& v : block.vertices) v += base;
+  tmm::MeshStencil s({block}, flat(1.5, 30.0), base.z(), "relief");
+  const MachinePoint from(47.159423157168369, 31.376094019684572, 9.1736190503942883);
+  const MachinePoint target(46.559423157168972, 31.053934534878934, 9.018988494374037);
+  ASSERT_FALSE(s.collides(from));
+  MachinePoint out;
+  ASSERT_EQ(s.nearest_free(from, target, out), Status::ok);
+  EXPECT_GT(distance(out, from), 0.5) << out.v.transpose();
+  EXPECT_LT(distance(out, target), distance(from, target));
   EXPECT_FALSE(s.collides(out));
   EXPECT_FALSE(s.sweep_collides(from, out));
 }

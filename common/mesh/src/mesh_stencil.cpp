@@ -137,7 +137,16 @@ Eigen::Vector3d project_onto_cone(const Eigen::Vector3d& target, const Eigen::Ve
       if (mask & (1 << i)) idx[static_cast<std::size_t>(k++)] = i;
     }
     Eigen::Vector3d y = target;
-    if (k > 0) {
+    if (k == 2) {
+      // On both planes: the line of their intersection, from the cross
+      // product, which stays well defined for nearly parallel planes (two
+      // facets of a smooth surface, or two triangles sharing the edge the
+      // tool touches), where the normal equations below are singular.
+      const Eigen::Vector3d e = n[static_cast<std::size_t>(idx[0])].cross(n[static_cast<std::size_t>(idx[1])]);
+      if (e.squaredNorm() < 1e-24) continue;  // parallel: the single planes cover it
+      const Eigen::Vector3d u = e.normalized();
+      y = x + u * u.dot(r);
+    } else if (k > 0) {
       Eigen::Matrix3d nm = Eigen::Matrix3d::Zero();
       for (int j = 0; j < k; ++j) nm.col(j) = n[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])];
       // Unused columns are zero; a unit diagonal there keeps the system regular.
@@ -149,16 +158,13 @@ Eigen::Vector3d project_onto_cone(const Eigen::Vector3d& target, const Eigen::Ve
       const Eigen::Vector3d mu = gm.inverse() * rhs;
       y = target - nm * mu;
     }
-    // Feasible up to an angle of 1e-4 rad: two triangles that share the edge
-    // or vertex the tool touches give the same normal up to GJK's accuracy
-    // (for a flat end mill 1e-9 mm over a 2e-5 mm gap, so 5e-5 rad), and
-    // judged exactly each would refuse the other's projection, leaving only
-    // the start: the tool would stay put on a convex edge. The goal only
-    // steers the next move; first_contact() checks that move exactly.
-    const double slack = 1e-4 * (y - x).norm() + 1e-12;
+    // Feasible within 1e-9 mm, the approach first_contact() takes for a
+    // tangent move: two triangles sharing the edge the tool touches give the
+    // same normal only up to rounding, and judged exactly each refused the
+    // other's projection, leaving only the start.
     bool feasible = true;
     for (int i = 0; i < count; ++i) {
-      if (n[static_cast<std::size_t>(i)].dot(y - x) < -slack) feasible = false;
+      if (n[static_cast<std::size_t>(i)].dot(y - x) < -1e-9) feasible = false;
     }
     if (!feasible) continue;
     const double d2 = (y - target).squaredNorm();
@@ -470,6 +476,15 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     } else {
       return Status::infeasible;
     }
+  }
+  // A target the straight move reaches freely is the answer, by the test
+  // sweep_collides() makes. The search below judges with the stricter
+  // verification tool, and a move that passes the surface between the two
+  // margins (a flat end mill rising off a rim it touches) would be refused
+  // there, leaving the tool where it was.
+  if (target.z() >= plane_z_mm_ - kTouchMm && !swept_hit(from, target, touch_tool_)) {
+    out_M = target_M;
+    return Status::ok;
   }
   Eigen::Vector3d x = from;
   Eigen::Vector3d goal = target;
