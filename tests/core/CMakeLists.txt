@@ -11,3 +11,4 @@ telemill_add_gtest(test_core_analysis SOURCES test_analysis.cpp LIBS telemill::c
 # Own binary: it replaces the global operator new/delete to count allocations.
 telemill_add_gtest(test_core_alloc SOURCES test_alloc.cpp LIBS telemill::core telemill_test_alloc_counter LABELS core)
 telemill_add_gtest(test_core_property SOURCES test_property.cpp LIBS telemill::core LABELS core slow TIMEOUT 600)
+telemill_add_gtest(test_core_liveness SOURCES test_liveness.cpp LIBS telemill::core telemill_test_support LABELS core)

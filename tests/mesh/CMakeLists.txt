@@ -3,7 +3,7 @@
 telemill_add_gtest(test_mesh_convex SOURCES test_convex.cpp LIBS telemill::mesh LABELS mesh)
 telemill_add_gtest(test_mesh_stencil SOURCES test_stencil.cpp LIBS telemill::mesh LABELS mesh)
 telemill_add_gtest(test_mesh_properties SOURCES test_properties.cpp LIBS telemill::mesh LABELS mesh slow)
-telemill_add_gtest(test_mesh_analysis SOURCES test_analysis.cpp LIBS telemill::mesh LABELS mesh slow TIMEOUT 600)
+telemill_add_gtest(test_mesh_analysis SOURCES test_analysis.cpp LIBS telemill::mesh telemill_test_support LABELS mesh slow TIMEOUT 600)
 telemill_add_gtest(test_mesh_stl SOURCES test_stl.cpp LIBS telemill::mesh LABELS mesh)
 telemill_add_gtest(test_mesh_scene SOURCES test_scene.cpp LIBS telemill::mesh LABELS mesh)
 target_compile_definitions(test_mesh_scene PRIVATE TELEMILL_CONFIG_DIR="${TELEMILL_CONFIG_DIR}")
