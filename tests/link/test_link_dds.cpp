@@ -215,7 +215,12 @@ LinkStats lossy_run(int domain, std::uint32_t history, RecordingMachineInbox& in
 
 TEST(LinkRedundancyProcesses, RecoversBurstsShorterThanHistory) {
   RecordingMachineInbox inbox;
-  const LinkStats s = lossy_run(113, 8, inbox);
+  // Bursts of 7 are separated by one delivered datagram, but the impaired
+  // path carries RTPS heartbeats, acknowledgements and discovery too: when
+  // that one datagram is not a setpoint sample, the stream loses 14 in a row
+  // (seen once, under ASan, with a history of 8: 7 missing). A history of 16
+  // covers two merged bursts.
+  const LinkStats s = lossy_run(113, 16, inbox);
   EXPECT_EQ(s.setpoints_missing, 0u);
   EXPECT_GT(s.setpoints_recovered, 100u);
   std::lock_guard<std::mutex> lk(inbox.mu);
