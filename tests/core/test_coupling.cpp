@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/core/coupling.hpp"
 #include "telemill/core/profile.hpp"
 
@@ -80,8 +81,8 @@ TEST(CoreCoupling, SaturationKeepsDirection) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-50, 50);
   for (int i = 0; i < 10000; ++i) {
-    const HapticPoint grip(u(rng), u(rng), u(rng));
-    const HapticPoint tool(u(rng), u(rng), u(rng));
+    const HapticPoint grip(testing::draw3(u, rng));
+    const HapticPoint tool(testing::draw3(u, rng));
     CouplingOutput out;
     ASSERT_EQ(coupling_force(g, grip, HapticVec(), tool, HapticVec(), out), Status::ok);
     const Eigen::Vector3d raw = tool.v - grip.v;

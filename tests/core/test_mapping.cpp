@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/core/mapping.hpp"
 
 namespace telemill {
@@ -24,7 +25,7 @@ TEST(CoreMapping, ScaleAndRoundTrip) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-200, 200);
   for (int i = 0; i < 1000; ++i) {
-    const HapticPoint h(u(rng), u(rng), u(rng));
+    const HapticPoint h(testing::draw3(u, rng));
     const HapticPoint back = m.to_haptic(m.to_machine(h));
     EXPECT_NEAR(distance(back, h), 0.0, 1e-12);
   }

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "draw.hpp"
 #include "oracle.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/scenes.hpp"
@@ -58,7 +59,7 @@ TEST_P(CoreProperty, NeverInsideNeverOutsideNeverOverLimits) {
   std::mt19937_64 rng(0x5eed0000u + std::hash<std::string>{}(GetParam().profile + GetParam().scene) % 1000);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::normal_distribution<double> n01(0.0, 1.0);
-  auto gauss3 = [&] { return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)); };
+  auto gauss3 = [&] { return testing::draw3(n01, rng); };
 
   const int N = trajectories();
   constexpr int kSteps = 12;

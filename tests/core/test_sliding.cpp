@@ -8,6 +8,7 @@
 #include <random>
 
 #include "brute_force.hpp"
+#include "draw.hpp"
 #include "oracle.hpp"
 #include "telemill/core/analytic_stencil.hpp"
 #include "telemill/core/profile.hpp"
@@ -42,7 +43,7 @@ Eigen::Vector3d near_obstacle(const AnalyticSceneInfo& s, const MachineProfile& 
   c.z() = s.plane_z_mm;
   if (s.has_sphere) c = s.sphere_centre_M.v;
   if (s.has_wall) c = 0.5 * (s.wall_min_M.v + s.wall_max_M.v);
-  return c + spread * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  return c + spread * testing::draw3(n, rng);
 }
 
 double spread_of(const AnalyticSceneInfo& s) {
@@ -108,7 +109,7 @@ TEST_P(CoreSliding, SlidingFromSurfaceMatchesBruteForce) {
     const Eigen::Vector3d seed = near_obstacle(info, profile, rng, spread_of(info) * 0.8);
     if (clearance(info, seed) >= 0) continue;
     const Eigen::Vector3d from = stencil->project_free(seed);  // a point on the surface
-    const Eigen::Vector3d t = from + step * Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+    const Eigen::Vector3d t = from + step * testing::draw3(n, rng).normalized();
     if (clearance(info, t) >= 0) continue;
     MachinePoint out;
     ASSERT_EQ(stencil->nearest_free(MachinePoint(from), MachinePoint(t), out), Status::ok);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/core/speed_limit.hpp"
 #include "telemill/core/virtual_tool.hpp"
 
@@ -84,7 +85,7 @@ TEST(CoreSpeedLimit, ApproachStopsWithoutOvershoot) {
   std::uniform_real_distribution<double> u(-30.0, 30.0);
   const StepLimits lim = limits(60, 500, 0.01);
   for (int trial = 0; trial < 2000; ++trial) {
-    const Eigen::Vector3d goal(u(rng), u(rng), u(rng) * 0.3);
+    const Eigen::Vector3d goal = testing::draw3(u, rng).cwiseProduct(Eigen::Vector3d(1.0, 1.0, 0.3));
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
     const Eigen::Vector3d dir = goal.normalized();
@@ -116,9 +117,9 @@ TEST(CoreSpeedLimit, BoundsHoldForArbitraryInput) {
   const StepLimits lim = limits(60, 500, 0.01);
   int kept = 0;
   for (int i = 0; i < 100000; ++i) {
-    Eigen::Vector3d s(u(rng), u(rng), u(rng));
+    Eigen::Vector3d s = testing::draw3(u, rng);
     s = s.cwiseProduct(lim.max_step_mm);
-    Eigen::Vector3d goal(g(rng), g(rng), g(rng));
+    Eigen::Vector3d goal = testing::draw3(g, rng);
     const bool aligned = (i % 4) == 0;
     if (aligned) goal = s.normalized() * g(rng) * 10.0;
     const LimitedStep r = limit_step(s, goal, goal.norm() * (1.0 + len(rng)), lim);

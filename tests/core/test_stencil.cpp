@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "draw.hpp"
 #include "oracle.hpp"
 #include "telemill/core/analytic_stencil.hpp"
 #include "telemill/core/profile.hpp"
@@ -40,7 +41,7 @@ Eigen::Vector3d near_obstacle(const AnalyticSceneInfo& s, const MachineProfile& 
   c.z() = s.plane_z_mm;
   if (s.has_sphere) c = s.sphere_centre_M.v;
   if (s.has_wall) c = 0.5 * (s.wall_min_M.v + s.wall_max_M.v);
-  return c + spread * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  return c + spread * testing::draw3(n, rng);
 }
 
 double spread_of(const AnalyticSceneInfo& s) {
@@ -81,7 +82,7 @@ TEST_P(CoreStencilCase, SweepCollisionMatchesOracle) {
   for (int i = 0; i < 30000; ++i) {
     const Eigen::Vector3d a = near_obstacle(info, profile, rng, spread_of(info) * 1.5);
     const double len = (i % 3 == 0) ? 0.05 : (i % 3 == 1) ? 0.6 : 5.0;
-    const Eigen::Vector3d b = a + len * Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+    const Eigen::Vector3d b = a + len * testing::draw3(n, rng).normalized();
     const double c = sweep_clearance(info, a, b, 64);
     if (std::abs(c) < 1e-7) continue;
     ASSERT_EQ(stencil->sweep_collides(MachinePoint(a), MachinePoint(b)), c < 0)

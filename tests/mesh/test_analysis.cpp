@@ -276,7 +276,7 @@ TEST(MillionTriangles, NeverPenetratesAndKeepsTheLimits) {
     const Wander w(3, part.lo + base, part.hi + base, 0.5);
     const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
     const Outcome o = run(m, start, w, 1500);
-    EXPECT_GT(o.collisions, 300);
+    EXPECT_GT(o.collisions, 300) << (tool.kind == ToolKind::ball ? "ball" : "flat");
     EXPECT_LE(o.longest_stall, kMaxStallSteps) << "stuck until step " << o.longest_stall_end;
     expect_limits(prof, o.path, part.name);
     expect_no_penetration(*mesh, o.path, part.name);

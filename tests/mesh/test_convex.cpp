@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/mesh/convex.hpp"
 
 namespace tmm = telemill::mesh;
@@ -64,7 +65,7 @@ TEST(Convex, SegmentCoreMatchesPointTriangleDistance) {
     core.z1 = core.z0 + std::abs(u(rng));
     tmm::PointHull h;
     h.n = 3;
-    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
     const auto g = tmm::gjk_distance(core, h);
     const double ref = brute_distance(core, h.p[0], h.p[1], h.p[2]);
     // The sampled reference is an upper bound, close to the truth.
@@ -85,7 +86,7 @@ TEST(Convex, CylinderCoreMatchesSampledDistance) {
     core.z1 = core.z0 + 0.5 + std::abs(u(rng));
     tmm::PointHull h;
     h.n = 3;
-    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2.0;
+    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng) * 2.0;
     const auto g = tmm::gjk_distance(core, h);
     const double ref = brute_distance(core, h.p[0], h.p[1], h.p[2]);
     EXPECT_LE(g.distance, ref + 1e-9) << i;
@@ -122,7 +123,7 @@ TEST(Convex, RegionSolverMatchesSubsetSearch) {
     std::array<Eigen::Vector3d, 4> w, a, b;
     for (std::size_t i = 0; i < 4; ++i) w[i] = a[i] = b[i] = Eigen::Vector3d::Zero();
     for (int i = 0; i < n; ++i) {
-      w[static_cast<std::size_t>(i)] = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      w[static_cast<std::size_t>(i)] = telemill::testing::draw3(u, rng);
       a[static_cast<std::size_t>(i)] = Eigen::Vector3d::Constant(i);
     }
     if (trial % 17 == 0 && n >= 3) w[2] = 0.5 * (w[0] + w[1]);  // flat on purpose
@@ -173,13 +174,13 @@ TEST(Convex, SweptBallBoundIsALowerBoundAndTight) {
   double worst_over = -1e9, worst_slack_ball = 0.0, worst_slack_cyl = 0.0;
   for (int trial = 0; trial < 4000; ++trial) {
     tmm::ToolCore core;
-    core.axis_xy = Eigen::Vector2d(u(rng), u(rng));
+    core.axis_xy = telemill::testing::draw2(u, rng);
     core.z0 = u(rng);
     core.z1 = core.z0 + 3.0 * r01(rng);
     core.a = trial % 2 == 0 ? 0.0 : 2.0 * r01(rng);
     core.margin = trial % 2 == 0 ? 1.5 * r01(rng) : 0.0;
-    const Eigen::Vector3d centre(u(rng), u(rng), u(rng));
-    const Eigen::Vector3d d = Eigen::Vector3d(u(rng), u(rng), u(rng)) * (trial % 3 == 0 ? 0.05 : 1.0);
+    const Eigen::Vector3d centre = telemill::testing::draw3(u, rng);
+    const Eigen::Vector3d d = telemill::testing::draw3(u, rng) * (trial % 3 == 0 ? 0.05 : 1.0);
     const double rho = 0.1 * r01(rng);
     double sampled = 1e300;
     constexpr int kSamples = 20000;
@@ -219,8 +220,8 @@ TEST(Convex, DistanceBelowAgreesWithTheConvergedDistance) {
     core.z1 = core.z0 + 0.5 + std::abs(u(rng));
     tmm::PointHull h;
     h.n = i % 3 == 0 ? 6 : 3;
-    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2.0;
-    const Eigen::Vector3d move(u(rng), u(rng), u(rng));
+    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng) * 2.0;
+    const Eigen::Vector3d move = telemill::testing::draw3(u, rng);
     for (int k = 3; k < h.n; ++k) h.p[static_cast<std::size_t>(k)] = h.p[static_cast<std::size_t>(k - 3)] - move;
     const double dist = tmm::gjk_distance(core, h).distance;
     for (const double thr :

@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
 #include "telemill/mesh/scene_file.hpp"
 #include "telemill/mesh/shapes.hpp"
@@ -163,7 +164,8 @@ TEST(FclCrossCheck, CollidesAgreesWithFclOnRandomPoses) {
       centre_above_tip = 0.5 * len;
     }
     for (int i = 0; i < 400; ++i) {
-      const telemill::MachinePoint p(u(rng), u(rng), u(rng) - 4.0);
+      const telemill::MachinePoint p(
+          Eigen::Vector3d(telemill::testing::draw3(u, rng) - Eigen::Vector3d(0.0, 0.0, 4.0)));
       if (s.clearance_mm(p, 1.0) < 1e-3 && !s.collides(p)) continue;  // too near touching to compare
       fcl::CollisionObjectd tool(shape, at(p.x(), p.y(), p.z() + centre_above_tip));
       fcl::CollisionRequestd req;

@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
 #include "test_parts.hpp"
 
@@ -53,7 +54,8 @@ WalkStats wander(const tmm::testing::TestPart& part, const ToolShape& tool, std:
     const telemill::MachineVec to_goal = goal - haptic;
     const double len = to_goal.norm();
     if (len > 1e-9) haptic += to_goal * (std::min(len, 0.08) / len);
-    haptic += telemill::MachineVec(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.02;
+    haptic +=
+        telemill::MachineVec(Eigen::Vector3d(telemill::testing::draw3(u, rng) - Eigen::Vector3d::Constant(0.5))) * 0.02;
     // Speed limit (per axis), as the analysis step does before decolliding.
     Eigen::Vector3d d = (haptic - vt).v;
     for (int i = 0; i < 3; ++i) d[i] = std::clamp(d[i], -max_step_mm, max_step_mm);

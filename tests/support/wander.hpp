@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "draw.hpp"
 #include "telemill/core/analysis.hpp"
 
 namespace telemill::testing {
@@ -34,7 +35,7 @@ class Wander {
   }
 
  private:
-  Eigen::Vector3d pick() { return lo_ + Eigen::Vector3d(u_(rng_), u_(rng_), u_(rng_)).cwiseProduct(hi_ - lo_); }
+  Eigen::Vector3d pick() { return lo_ + draw3(u_, rng_).cwiseProduct(hi_ - lo_); }
   std::mt19937 rng_;
   std::uniform_real_distribution<double> u_{0.0, 1.0};
   Eigen::Vector3d lo_, hi_, p_, goal_;

@@ -541,14 +541,11 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // The search moved along free straight pieces; the machine moves straight
   // from `from`, so that move must be free too. On a convex surface the
   // chord dips in by its sagitta: lift the end off the surface along the
-  // contact normal just enough (bisected to a few percent), or, if that
-  // fails, stop at the chord's first contact, whichever is nearer the target.
+  // contact normal just enough, or stop at the chord's first contact, or at
+  // an earlier pass's end, whichever is nearest the target.
   if (swept_hit(from, x, *tools.judge)) {
-    Eigen::Vector3d n;
-    const Triangle* owner = nullptr;
-    const double lam = first_contact(from, x, tools, n, owner);
-    Eigen::Vector3d best = from + lam * (x - from);
-    if (swept_hit(from, best, *tools.judge)) best = from;
+    bool have_best = false;
+    Eigen::Vector3d best = from;
     Eigen::Vector3d up = Eigen::Vector3d::Zero();
     for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
     if (up.squaredNorm() > 1e-12) {
@@ -556,13 +553,15 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
       // swept_hit tests the end on its own as well.
       auto clear = [&](double h) { return !swept_hit(from, x + h * up, *tools.judge); };
       const double reach = (x - from).norm();
-      // First guess: the sagitta of a chord of `reach` over an arc that
-      // turns by the angle between the first and the last contact normals,
-      // reach * angle / 8 (small angles). It only saves doublings: the
-      // bracket below is what decides.
+      // First guess: over an arc that turns by the angle between the first
+      // and the last contact normals, a chord of `reach` dips by its
+      // sagitta s = reach * angle / 8 (small angles), and it leaves the
+      // start along the surface only if the end rises by 4 s: a lift of the
+      // end by h raises the chord at fraction t by t h, against a dip of
+      // 4 s t (1 - t). It only saves doublings: the bracket below decides.
       const double turn =
           first_normal.squaredNorm() > 0.0 ? std::acos(std::clamp(first_normal.dot(up), -1.0, 1.0)) : 0.0;
-      double lo = 0.0, hi = std::max(1e-6, 0.125 * reach * turn);
+      double lo = 0.0, hi = std::max(1e-6, 0.5 * reach * turn);
       bool ok = clear(hi);
       while (!ok && hi < 0.25 * reach + 1e-6) {
         lo = hi;
@@ -570,13 +569,28 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
         ok = clear(hi);
       }
       if (ok) {
-        for (int k = 0; k < 4; ++k) {
+        // Refined to a sixteenth of the bracket, but no finer than the skin
+        // the search's own stops keep from the surface.
+        for (int k = 0; k < 4 && hi - lo > opt_.skin_mm; ++k) {
           const double mid = 0.5 * (lo + hi);
           (clear(mid) ? hi : lo) = mid;
         }
-        const Eigen::Vector3d lifted = x + hi * up;
-        if ((lifted - target).squaredNorm() < (best - target).squaredNorm()) best = lifted;
+        best = x + hi * up;
+        have_best = true;
       }
+    }
+    // The chord's first contact: a point of the chord, so it can be nearer
+    // the target than the lifted end only when the chord passes nearer.
+    const Eigen::Vector3d chord = x - from;
+    const double along = std::clamp(chord.dot(target - from) / std::max(chord.squaredNorm(), 1e-300), 0.0, 1.0);
+    const double chord_gap2 = (from + along * chord - target).squaredNorm();
+    if (!have_best || (best - target).squaredNorm() > chord_gap2) {
+      Eigen::Vector3d n;
+      const Triangle* owner = nullptr;
+      const double lam = first_contact(from, x, tools, n, owner);
+      Eigen::Vector3d stop = from + lam * chord;
+      if (swept_hit(from, stop, *tools.judge)) stop = from;
+      if (!have_best || (stop - target).squaredNorm() <= (best - target).squaredNorm()) best = stop;
     }
     // An earlier pass may have ended where a straight move still reaches
     // (the first slide on a contact plane always does on a convex surface).
