@@ -54,6 +54,19 @@ double brute_distance(const tmm::ToolCore& core, const Eigen::Vector3d& a, const
   return best;
 }
 
+// A random core, a segment or a cylinder, up to 3 mm tall; the margin is
+// left to the test.
+template <typename Rng>
+tmm::ToolCore random_core(Rng& rng, std::uniform_real_distribution<double>& u,
+                          std::uniform_real_distribution<double>& r01, bool cylinder) {
+  tmm::ToolCore core;
+  core.axis_xy = telemill::testing::draw2(u, rng);
+  core.z0 = u(rng);
+  core.z1 = core.z0 + 3.0 * r01(rng);
+  core.a = cylinder ? 2.0 * r01(rng) : 0.0;
+  return core;
+}
+
 }  // namespace
 
 TEST(Convex, SegmentCoreMatchesPointTriangleDistance) {
@@ -173,11 +186,7 @@ TEST(Convex, SweptBallBoundIsALowerBoundAndTight) {
   std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
   double worst_over = -1e9, worst_slack_ball = 0.0, worst_slack_cyl = 0.0;
   for (int trial = 0; trial < 4000; ++trial) {
-    tmm::ToolCore core;
-    core.axis_xy = telemill::testing::draw2(u, rng);
-    core.z0 = u(rng);
-    core.z1 = core.z0 + 3.0 * r01(rng);
-    core.a = trial % 2 == 0 ? 0.0 : 2.0 * r01(rng);
+    tmm::ToolCore core = random_core(rng, u, r01, trial % 2 != 0);
     core.margin = trial % 2 == 0 ? 1.5 * r01(rng) : 0.0;
     const Eigen::Vector3d centre = telemill::testing::draw3(u, rng);
     const Eigen::Vector3d d = telemill::testing::draw3(u, rng) * (trial % 3 == 0 ? 0.05 : 1.0);
@@ -244,4 +253,42 @@ TEST(Convex, DistanceBelowAgreesWithTheConvergedDistance) {
   h.p[2] = Eigen::Vector3d(0, 0.1, 0.5);
   EXPECT_FALSE(tmm::gjk_distance_below(core, h, 0.0));
   EXPECT_TRUE(tmm::gjk_distance_below(core, h, 1e-12));
+}
+
+// The tool's extent along a direction bounds every point of the swept tool
+// (core, grown by the margin, at every point of the move) and is reached at
+// both ends, for segment and cylinder cores. An extent too narrow would let a
+// plane cull a triangle the tool really meets.
+TEST(Convex, ToolExtentAlongBoundsTheSweptToolAndIsReached) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int trial = 0; trial < 20000; ++trial) {
+    tmm::ToolCore core = random_core(rng, u, r01, trial % 2 != 0);
+    core.margin = trial % 3 == 0 ? 0.0 : 1.5 * r01(rng);
+    // Vertical, horizontal and general directions.
+    Eigen::Vector3d n = telemill::testing::draw3(g, rng);
+    if (trial % 7 == 0) n = Eigen::Vector3d(0.0, 0.0, trial % 2 == 0 ? 1.0 : -1.0);
+    if (trial % 7 == 1) n.z() = 0.0;
+    n.normalize();
+    const Eigen::Vector3d d = telemill::testing::draw3(u, rng) * (trial % 4 == 0 ? 0.0 : 0.3);
+    const tmm::Extent e = tmm::tool_extent_along(core, n, d);
+    for (int k = 0; k < 50; ++k) {
+      const double ang = 6.283185307179586 * r01(rng), rad = core.a * std::sqrt(r01(rng));
+      Eigen::Vector3d p(core.axis_xy.x() + rad * std::cos(ang), core.axis_xy.y() + rad * std::sin(ang),
+                        core.z0 + (core.z1 - core.z0) * r01(rng));
+      const double grow = core.margin * std::cbrt(r01(rng));
+      p += grow * telemill::testing::draw3(g, rng).normalized();
+      p += r01(rng) * d;
+      const double proj = n.dot(p);
+      ASSERT_GE(proj, e.lo - 1e-12) << "trial " << trial;
+      ASSERT_LE(proj, e.hi + 1e-12) << "trial " << trial;
+    }
+    // The ends are reached: the core's support point, moved to the margin,
+    // at the end of the move that lies farther out.
+    const double lo_reached = n.dot(core.support(-n)) - core.margin + std::min(0.0, n.dot(d));
+    const double hi_reached = n.dot(core.support(n)) + core.margin + std::max(0.0, n.dot(d));
+    ASSERT_NEAR(e.lo, lo_reached, 1e-12) << "trial " << trial;
+    ASSERT_NEAR(e.hi, hi_reached, 1e-12) << "trial " << trial;
+  }
 }

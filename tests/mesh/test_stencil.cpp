@@ -4,6 +4,7 @@
 #include <limits>
 #include <random>
 
+#include "draw.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
 #include "test_parts.hpp"
@@ -161,4 +162,93 @@ TEST(MeshStencil, FlatToolSlidesOnTwoNearlyCoplanarFacets) {
   EXPECT_LT(distance(out, target), distance(from, target));
   EXPECT_FALSE(s.collides(out));
   EXPECT_FALSE(s.sweep_collides(from, out));
+}
+
+// Every node's slab holds its triangles, and is as thin as rounding allows
+// where they are coplanar (the floor of the relief, the faces of a slab).
+TEST(TriangleBvh, EveryNodeSlabHoldsItsTriangles) {
+  const auto slab = tmm::heightfield_solid(-5, 5, -5, 5, 20, 20, 0.0, [](double, double) { return 4.0; });
+  for (const auto& mesh : {tmm::testing::wavy_block(40), slab}) {
+    const tmm::TriangleBvh bvh(tmm::triangles_of(mesh));
+    const auto& nodes = bvh.nodes();
+    const auto& tris = bvh.triangles();
+    // Each node's triangles, from the leaves below it.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> range(nodes.size());
+    for (std::size_t i = nodes.size(); i-- > 0;) {
+      const auto& nd = nodes[i];
+      if (nd.count > 0) {
+        range[i] = {nd.first_or_right, nd.first_or_right + nd.count};
+      } else {
+        range[i] = {range[i + 1].first, range[nd.first_or_right].second};
+      }
+    }
+    int thin = 0;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const auto& nd = nodes[i];
+      ASSERT_NEAR(nd.n.norm(), 1.0, 1e-12);
+      ASSERT_LE(nd.dmin, nd.dmax);
+      bool coplanar = true;
+      for (std::uint32_t k = range[i].first; k < range[i].second; ++k) {
+        for (const Eigen::Vector3d* v : {&tris[k].a, &tris[k].b, &tris[k].c}) {
+          ASSERT_GE(nd.n.dot(*v), nd.dmin - 1e-12) << "node " << i;
+          ASSERT_LE(nd.n.dot(*v), nd.dmax + 1e-12) << "node " << i;
+        }
+        const Eigen::Vector3d tn = (tris[k].b - tris[k].a).cross(tris[k].c - tris[k].a).normalized();
+        coplanar = coplanar && tn.dot(nd.n) > 1.0 - 1e-12;
+      }
+      if (coplanar) {
+        EXPECT_LT(nd.dmax - nd.dmin, 1e-9) << "node " << i;
+        ++thin;
+      }
+    }
+    EXPECT_GT(thin, 0) << mesh.size() << " triangles";
+  }
+}
+
+// The plane culls (node slabs, triangle planes, the search's contact
+// normals) change no answer: the same queries on the same parts with them
+// off give the same results, bit for bit, for every tool. Only the cost
+// differs.
+TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
+  std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
+                                            tmm::testing::v_corner()};
+  parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int compared = 0, slid = 0;
+  for (const auto& part : parts) {
+    for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
+      tmm::MeshStencilOptions off;
+      off.plane_culls = false;
+      const tmm::MeshStencil with(part.bodies, tool, -100.0, part.name);
+      const tmm::MeshStencil without(part.bodies, tool, -100.0, part.name, off);
+      for (int k = 0; k < 150; ++k) {
+        const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
+        // A point on the surface above p (bisected on collides()), or p itself.
+        double lo = p.z() - 8.0, hi = p.z() + 8.0;
+        if (with.collides(MachinePoint(p.x(), p.y(), lo)) && !with.collides(MachinePoint(p.x(), p.y(), hi))) {
+          for (int it = 0; it < 40; ++it) {
+            const double z = 0.5 * (lo + hi);
+            (with.collides(MachinePoint(p.x(), p.y(), z)) ? lo : hi) = z;
+          }
+        }
+        const MachinePoint from(p.x(), p.y(), hi + 1e-5 * u01(rng));
+        for (const double len : {1e-4, 0.05, 0.6, 3.0}) {
+          const MachinePoint to(Eigen::Vector3d(from.v + len * telemill::testing::draw3(g, rng).normalized()));
+          ASSERT_EQ(with.collides(to), without.collides(to)) << part.name;
+          ASSERT_EQ(with.sweep_collides(from, to), without.sweep_collides(from, to)) << part.name;
+          if (with.collides(from)) continue;
+          MachinePoint a, b;
+          const Status sa = with.nearest_free(from, to, a), sb = without.nearest_free(from, to, b);
+          ASSERT_EQ(sa, sb) << part.name;
+          ASSERT_EQ(a.v, b.v) << part.name << " from " << from.v.transpose() << " to " << to.v.transpose();
+          slid += a.v != to.v;
+          ++compared;
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 5000);
+  EXPECT_GT(slid, 1000) << "too few searches met the parts";
 }

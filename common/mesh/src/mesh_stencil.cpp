@@ -57,6 +57,78 @@ bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Ve
   return d_norm > 2.0 * (hi - lo).norm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
 }
 
+// Cull tests by planes, beside the boxes. Along any unit direction n the
+// tool swept over a move spans tool_extent_along(); whatever lies wholly
+// beyond that span by the threshold is at least the threshold away. Boxes,
+// aligned to the coordinate axes, bound a sloping patch of fine facets badly
+// (their corners stand off the patch by up to the box's height), so under a
+// tool on a curved part most triangles near it pass their box test. Two
+// kinds of plane see what the boxes cannot:
+// - the node's slab (TriangleBvh), along the mean normal of its triangles,
+//   and a triangle's own plane: a concave patch lies below the tool's
+//   tangent plane at the patch, and the tool above it;
+// - the search's contact normals (CullAxes): on a convex surface the
+//   tangent plane at the contact has the whole neighbourhood below it.
+// The guard keeps them from ever culling what GJK, good to 1e-7 mm on flat
+// hulls, would still call a hit, so the answers stay GJK's.
+constexpr double kPlaneGuardMm = 1e-6;
+
+class PlaneCulls {
+ public:
+  // For the tool (core c) moving by d, and hits closer than threshold_mm.
+  PlaneCulls(bool enabled, const CullAxes& axes, const ToolCore& c, const Eigen::Vector3d& d, double threshold_mm)
+      : enabled_(enabled),
+        core_(c),
+        d_(d),
+        gap_(threshold_mm + kPlaneGuardMm),
+        n_(axes.n),
+        count_(enabled ? axes.count : 0) {
+    for (int i = 0; i < count_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      limit_[k] = tool_extent_along(core_, n_[k], d_).lo - gap_;
+    }
+  }
+  bool node_far(const BvhNode& nd) const {
+    if (!enabled_) return false;
+    if (slab_far(nd.n, nd.dmin, nd.dmax)) return true;
+    const Eigen::Vector3d c = 0.5 * (nd.lo + nd.hi), h = 0.5 * (nd.hi - nd.lo);
+    for (int i = 0; i < count_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (n_[k].dot(c) + n_[k].cwiseAbs().dot(h) <= limit_[k]) return true;
+    }
+    return false;
+  }
+  bool triangle_far(const Triangle& t) const {
+    if (!enabled_) return false;
+    for (int i = 0; i < count_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (std::max({n_[k].dot(t.a), n_[k].dot(t.b), n_[k].dot(t.c)}) <= limit_[k]) return true;
+    }
+    // The triangle's own plane: a slab of no thickness (up to rounding).
+    const Eigen::Vector3d cross = (t.b - t.a).cross(t.c - t.a);
+    const double len = cross.norm();
+    if (!(len > 0.0)) return false;
+    const Eigen::Vector3d n = cross / len;
+    const double da = n.dot(t.a), db = n.dot(t.b), dc = n.dot(t.c);
+    return slab_far(n, std::min({da, db, dc}), std::max({da, db, dc}));
+  }
+
+ private:
+  // The tool stays clear of the slab dmin <= n . p <= dmax, on either side.
+  bool slab_far(const Eigen::Vector3d& n, double dmin, double dmax) const {
+    const Extent e = tool_extent_along(core_, n, d_);
+    return e.lo - dmax >= gap_ || dmin - e.hi >= gap_;
+  }
+
+  bool enabled_;
+  ToolCore core_;
+  Eigen::Vector3d d_;
+  double gap_;
+  std::array<Eigen::Vector3d, 4> n_;
+  std::array<double, 4> limit_{};
+  int count_;
+};
+
 // The triangle's own box: an exact, cheap rejection before GJK.
 Eigen::Vector3d lo_of(const Triangle& t) {
   return t.a.cwiseMin(t.b).cwiseMin(t.c);
@@ -243,36 +315,43 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
     throw std::invalid_argument("stencil: bad options");
 }
 
-bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
+bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool, const CullAxes& axes) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
   const double reach2 = (below + core.margin) * (below + core.margin);
+  const PlaneCulls planes(opt_.plane_culls, axes, core, Eigen::Vector3d::Zero(), below);
   auto leaf = [&](const Triangle& t) {
-    return !box_far(core, lo_of(t), hi_of(t), below) && tool_closer_than(core, hull_of(t), below);
+    return !box_far(core, lo_of(t), hi_of(t), below) && !planes.triangle_far(t) &&
+           tool_closer_than(core, hull_of(t), below);
   };
   return bvh_.visit_ordered(
-      [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double& key) {
-        key = box_gap2(core, lo, hi);
-        return key >= reach2;
+      [&](const BvhNode& nd, double& key) {
+        key = box_gap2(core, nd.lo, nd.hi);
+        return key >= reach2 || planes.node_far(nd);
       },
       leaf);
 }
 
-bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept {
+bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
+                            const CullAxes& axes) const noexcept {
   // The end is tested on its own too: a move tangent to a face makes the
   // swept hull flat, where GJK's answer is least accurate (to ~1e-7 mm);
   // the static test is well conditioned, and the next step starts there.
-  if (surface_hit(b, tool)) return true;
+  if (surface_hit(b, tool, axes)) return true;
   const ToolCore core = tool.at(a);
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
   const double dn = d.norm();
+  const PlaneCulls planes(opt_.plane_culls, axes, core, d, below);
   auto leaf = [&](const Triangle& t) {
-    return !swept_box_far(core, lo_of(t), hi_of(t), d, dn, below) && tool_closer_than(core, swept_hull_of(t, d), below);
+    return !swept_box_far(core, lo_of(t), hi_of(t), d, dn, below) && !planes.triangle_far(t) &&
+           tool_closer_than(core, swept_hull_of(t, d), below);
   };
-  return bvh_.visit_ordered([&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
-                                double& key) { return swept_box_far(core, lo, hi, d, dn, below, &key); },
-                            leaf);
+  return bvh_.visit_ordered(
+      [&](const BvhNode& nd, double& key) {
+        return swept_box_far(core, nd.lo, nd.hi, d, dn, below, &key) || planes.node_far(nd);
+      },
+      leaf);
 }
 
 bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
@@ -364,7 +443,7 @@ double MeshStencil::clearance_mm(const MachinePoint& p_M, double max_mm) const n
 }
 
 double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const SearchTools& tools,
-                                  Eigen::Vector3d& normal, const Triangle*& hit) const noexcept {
+                                  Eigen::Vector3d& normal, const Triangle*& hit, const CullAxes& axes) const noexcept {
   hit = nullptr;
   // Only what the move would really penetrate (beyond the touch tolerance)
   // stops it: sliding along a face, or onto the next facet of the same flat
@@ -389,6 +468,7 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   const ToolCore touch_a = tools.judge->at(a);
   const ToolCore tool_a = tools.advance->at(a);
   const double dn = d.norm();
+  const PlaneCulls planes(opt_.plane_culls, axes, touch_a, d, kContactEpsMm);
   // Once a contact is known at lam_min, only what comes within `rest` of the
   // tool before it can stop the move sooner (the stop is at most `rest`
   // short of the touch), so the search narrows to the shorter move.
@@ -397,13 +477,13 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, rest);
   };
   // Nearest boxes first: the contact found there narrows the search early.
-  auto cull = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double& key) {
-    if (far(lo, hi)) return true;
-    key = box_gap2(tool_a, lo, hi);
+  auto cull = [&](const BvhNode& nd, double& key) {
+    if (far(nd.lo, nd.hi) || planes.node_far(nd)) return true;
+    key = box_gap2(tool_a, nd.lo, nd.hi);
     return false;
   };
   auto leaf = [&](const Triangle& t) {
-    if (far(lo_of(t), hi_of(t))) return false;
+    if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t)) return false;
     if (!tool_closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm)) return false;
     // Met on this move, but no sooner than the contact already known
     // when the move up to it keeps `rest` away: one swept test instead
@@ -509,7 +589,10 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     if ((goal - x).squaredNorm() < 1e-24) break;
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
     const Triangle* owner = nullptr;
-    const double lam = first_contact(x, goal, tools, n, owner);
+    // Each pass culls along the normals of the contacts it keeps.
+    CullAxes axes;
+    for (int i = 0; i < nn; ++i) axes.n[static_cast<std::size_t>(axes.count++)] = normals[static_cast<std::size_t>(i)];
+    const double lam = first_contact(x, goal, tools, n, owner, axes);
     const bool reached = lam >= 1.0;
     x = reached ? goal : Eigen::Vector3d(x + lam * (goal - x));
     if (nw < static_cast<int>(waypoints.size())) waypoints[static_cast<std::size_t>(nw++)] = x;
@@ -543,15 +626,23 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // chord dips in by its sagitta: lift the end off the surface along the
   // contact normal just enough, or stop at the chord's first contact, or at
   // an earlier pass's end, whichever is nearest the target.
-  if (swept_hit(from, x, *tools.judge)) {
+  // The queries below cull along the contacts' normals and the lift's
+  // direction, their mean.
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  CullAxes axes;
+  for (int i = 0; i < nn; ++i) {
+    up += normals[static_cast<std::size_t>(i)];
+    axes.n[static_cast<std::size_t>(axes.count++)] = normals[static_cast<std::size_t>(i)];
+  }
+  const bool has_up = up.squaredNorm() > 1e-12;
+  if (has_up) up.normalize();
+  if (has_up && nn > 1) axes.n[static_cast<std::size_t>(axes.count++)] = up;
+  if (swept_hit(from, x, *tools.judge, axes)) {
     bool have_best = false;
     Eigen::Vector3d best = from;
-    Eigen::Vector3d up = Eigen::Vector3d::Zero();
-    for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
-    if (up.squaredNorm() > 1e-12) {
-      up.normalize();
+    if (has_up) {
       // swept_hit tests the end on its own as well.
-      auto clear = [&](double h) { return !swept_hit(from, x + h * up, *tools.judge); };
+      auto clear = [&](double h) { return !swept_hit(from, x + h * up, *tools.judge, axes); };
       const double reach = (x - from).norm();
       // First guess: over an arc that turns by the angle between the first
       // and the last contact normals, a chord of `reach` dips by its
@@ -587,9 +678,9 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     if (!have_best || (best - target).squaredNorm() > chord_gap2) {
       Eigen::Vector3d n;
       const Triangle* owner = nullptr;
-      const double lam = first_contact(from, x, tools, n, owner);
+      const double lam = first_contact(from, x, tools, n, owner, axes);
       Eigen::Vector3d stop = from + lam * chord;
-      if (swept_hit(from, stop, *tools.judge)) stop = from;
+      if (swept_hit(from, stop, *tools.judge, axes)) stop = from;
       if (!have_best || (stop - target).squaredNorm() <= (best - target).squaredNorm()) best = stop;
     }
     // An earlier pass may have ended where a straight move still reaches
@@ -597,7 +688,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     for (int i = nw - 2; i >= 0; --i) {
       const Eigen::Vector3d& q = waypoints[static_cast<std::size_t>(i)];
       if ((q - target).squaredNorm() >= (best - target).squaredNorm()) continue;
-      if (!swept_hit(from, q, *tools.judge)) {
+      if (!swept_hit(from, q, *tools.judge, axes)) {
         best = q;
         break;
       }

@@ -1,6 +1,7 @@
 #include "telemill/mesh/triangle_bvh.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 namespace telemill::mesh {
@@ -23,6 +24,29 @@ TriangleBvh::TriangleBvh(std::vector<Triangle> triangles) : tris_(std::move(tria
   build(0, static_cast<std::uint32_t>(tris_.size()), centroids, 0);
 }
 
+// The node's slab: the area-weighted mean normal of its triangles (outward,
+// as the loader guarantees) and the extent of their vertices along it. Any
+// unit direction gives a valid slab; where the normals cancel (both sides of
+// a thin wall) it is thick and simply culls nothing.
+void TriangleBvh::set_slab(BvhNode& node, std::uint32_t first, std::uint32_t count) const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (std::uint32_t i = first; i < first + count; ++i) {
+    const Triangle& t = tris_[i];
+    sum += (t.b - t.a).cross(t.c - t.a);
+  }
+  node.n = sum.norm() > 0.0 ? Eigen::Vector3d(sum.normalized()) : Eigen::Vector3d::UnitZ();
+  node.dmin = std::numeric_limits<double>::infinity();
+  node.dmax = -node.dmin;
+  for (std::uint32_t i = first; i < first + count; ++i) {
+    const Triangle& t = tris_[i];
+    for (const Eigen::Vector3d* v : {&t.a, &t.b, &t.c}) {
+      const double d = node.n.dot(*v);
+      node.dmin = std::min(node.dmin, d);
+      node.dmax = std::max(node.dmax, d);
+    }
+  }
+}
+
 // Median split on the longest axis of the centroids' box: balanced, so the
 // depth stays near log2(n / 4) and the fixed traversal stack cannot overflow.
 std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count, std::vector<Eigen::Vector3d>& centroids,
@@ -41,6 +65,7 @@ std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count, std::
   }
   nodes_[index].lo = lo;
   nodes_[index].hi = hi;
+  set_slab(nodes_[index], first, count);
   if (count <= kLeafSize || depth >= kMaxDepth / 2 - 2) {
     nodes_[index].first_or_right = first;
     nodes_[index].count = count;

@@ -410,6 +410,24 @@ inline bool gjk_distance_below(const ToolCore& core, const PointHull& hull, doub
   return end == GjkEnd::below || (end == GjkEnd::converged && r.distance < threshold_mm);
 }
 
+// The extent of the tool (core grown by its margin), over a move by d, along
+// a unit direction n: every point of the swept tool projects into [lo, hi],
+// and both ends are reached. The core's axis projects to a segment, its
+// radius and the margin widen it by a |n_xy| + margin, the move adds n . d on
+// its side. A plane test against anything on one side of lo or hi is then
+// exact for that direction.
+struct Extent {
+  double lo, hi;
+};
+inline Extent tool_extent_along(const ToolCore& c, const Eigen::Vector3d& n, const Eigen::Vector3d& d) {
+  const double centre = n.x() * c.axis_xy.x() + n.y() * c.axis_xy.y();
+  const double side = c.a * std::sqrt(n.x() * n.x() + n.y() * n.y()) + c.margin;
+  const double z0 = n.z() * c.z0, z1 = n.z() * c.z1;
+  const double along = n.dot(d);
+  return {centre - side + std::min(z0, z1) + std::min(0.0, along),
+          centre + side + std::max(z0, z1) + std::max(0.0, along)};
+}
+
 // Distance from a point to the core (0 inside it).
 inline double point_core_distance(const ToolCore& c, const Eigen::Vector3d& q) {
   const double dx = q.x() - c.axis_xy.x(), dy = q.y() - c.axis_xy.y();

@@ -10,6 +10,7 @@
 // does), and the process repeats. A thin wall is never crossed because no
 // move of the search ever passes through anything. See docs/mesh.md.
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,6 +44,18 @@ struct MeshStencilOptions {
   // chordal error, far above the 1e-9 mm tolerance of the distance.
   double skin_mm{2e-5};
   int max_iterations{16};
+  // Cull by planes (node slabs, triangle planes, contact normals) beside the
+  // boxes. They change no answer, only the cost; off only so that tests can
+  // show that.
+  bool plane_culls{true};
+};
+
+// Unit directions a query also culls along, beside the boxes: the contact
+// normals of a search. Any direction is correct; a contact normal culls far
+// more than the boxes do.
+struct CullAxes {
+  std::array<Eigen::Vector3d, 4> n;
+  int count{0};
 };
 
 class MeshStencil final : public Stencil {
@@ -72,10 +85,11 @@ class MeshStencil final : public Stencil {
 
  private:
   // Overlap of the tool, shrunk by the touch tolerance, with any triangle.
-  bool surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept;
+  bool surface_hit(const Eigen::Vector3d& p, const ToolModel& tool, const CullAxes& axes = {}) const noexcept;
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
-  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept;
+  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
+                 const CullAxes& axes = {}) const noexcept;
   // The tools one search uses: `judge` decides what a move meets and checks
   // the results, `advance` measures the distances that stop a move.
   struct SearchTools {
@@ -86,7 +100,7 @@ class MeshStencil final : public Stencil {
   // contact normal there (C-space, pointing away from the obstacle).
   // `hit` is the triangle met (null for the plane or no contact).
   double first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const SearchTools& tools,
-                       Eigen::Vector3d& normal, const Triangle*& hit) const noexcept;
+                       Eigen::Vector3d& normal, const Triangle*& hit, const CullAxes& axes = {}) const noexcept;
 
   TriangleBvh bvh_;
   ToolModel tool_;

@@ -20,6 +20,13 @@ struct Triangle {
 
 struct BvhNode {
   Eigen::Vector3d lo, hi;
+  // A slab that holds every triangle of the node, dmin <= n . p <= dmax, with
+  // n the unit mean of their normals. Where the triangles are nearly
+  // coplanar it is thin, and it bounds a patch of a sloping or concave
+  // surface far tighter than the box, whose corners stand off the patch by
+  // up to the box's height.
+  Eigen::Vector3d n{Eigen::Vector3d::UnitZ()};
+  double dmin{0.0}, dmax{0.0};
   std::uint32_t first_or_right{0};  // leaf: first triangle; inner: right child (left child is this + 1)
   std::uint32_t count{0};           // triangles in a leaf, 0 for an inner node
 };
@@ -61,7 +68,7 @@ class TriangleBvh {
     return false;
   }
 
-  // The same walk, nearest first: cull(lo, hi, key) rejects a box or sets a
+  // The same walk, nearest first: cull(node, key) rejects a node or sets a
   // key, and of two children the one with the smaller key is walked first.
   // A search that narrows as it finds (the first contact along a move) then
   // meets its answer early and prunes the rest.
@@ -69,7 +76,7 @@ class TriangleBvh {
   bool visit_ordered(Cull&& cull, Leaf&& leaf) const noexcept {
     if (nodes_.empty()) return false;
     double key = 0.0;
-    if (cull(nodes_[0].lo, nodes_[0].hi, key)) return false;
+    if (cull(nodes_[0], key)) return false;
     std::array<std::uint32_t, kMaxDepth> stack{};
     int top = 0;
     stack[static_cast<std::size_t>(top++)] = 0;
@@ -86,8 +93,8 @@ class TriangleBvh {
       // search knows by then.
       const std::uint32_t left = index + 1, right = nd.first_or_right;
       double kl = 0.0, kr = 0.0;
-      const bool keep_l = !cull(nodes_[left].lo, nodes_[left].hi, kl);
-      const bool keep_r = !cull(nodes_[right].lo, nodes_[right].hi, kr);
+      const bool keep_l = !cull(nodes_[left], kl);
+      const bool keep_r = !cull(nodes_[right], kr);
       if (keep_l && keep_r) {
         const bool left_first = kl <= kr;
         stack[static_cast<std::size_t>(top++)] = left_first ? right : left;
@@ -103,6 +110,7 @@ class TriangleBvh {
 
  private:
   std::uint32_t build(std::uint32_t first, std::uint32_t count, std::vector<Eigen::Vector3d>& centroids, int depth);
+  void set_slab(BvhNode& node, std::uint32_t first, std::uint32_t count) const;
 
   std::vector<Triangle> tris_;
   std::vector<BvhNode> nodes_;
