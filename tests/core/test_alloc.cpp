@@ -7,6 +7,7 @@
 #include <random>
 
 #include "alloc_counter.hpp"
+#include "draw.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/coupling.hpp"
 #include "telemill/core/scenes.hpp"
@@ -36,8 +37,7 @@ TEST(CoreAlloc, AnalysisStepAllocatesNothing) {
         // Targets prepared before counting: the loop itself must not allocate.
         std::vector<MachinePoint> targets;
         for (int k = 0; k < 3000; ++k) {
-          targets.emplace_back(lo.x() + u(rng) * (hi.x() - lo.x()), lo.y() + u(rng) * (hi.y() - lo.y()),
-                               lo.z() + u(rng) * (hi.z() - lo.z()));
+          targets.emplace_back(Eigen::Vector3d(lo + testing::draw3(u, rng).cwiseProduct(hi - lo)));
         }
         targets.emplace_back(std::nan(""), 0.0, 0.0);
         const double T = profile.update_period_s();
@@ -67,8 +67,10 @@ TEST(CoreAlloc, CouplingForceAllocatesNothing) {
   const std::uint64_t before = telemill::test::thread_allocations();
   for (int k = 0; k < 100000; ++k) {
     CouplingOutput out;
-    (void)coupling_force(g, HapticPoint(u(rng), u(rng), u(rng)), HapticVec(u(rng), 0, 0),
-                         HapticPoint(u(rng), u(rng), u(rng)), HapticVec(), out);
+    const HapticPoint grip(testing::draw3(u, rng));
+    const HapticVec grip_v(u(rng), 0, 0);
+    const HapticPoint tool(testing::draw3(u, rng));
+    (void)coupling_force(g, grip, grip_v, tool, HapticVec(), out);
     sum += out.f_H.x();
   }
   EXPECT_EQ(telemill::test::thread_allocations(), before);

@@ -185,11 +185,13 @@ TEST(CorePropertyWall, ThinWallNeverPassedAtAnySpeed) {
       const VirtualToolModel model(profile, stencil, traj % 2 ? ContactModel::sticking : ContactModel::sliding);
       const double side = traj % 4 < 2 ? -1.0 : 1.0;
       VirtualTool vt;
-      vt.p_M =
-          MachinePoint(xm + side * (0.2 + 4.0 * u01(rng)), ylo + (yhi - ylo) * u01(rng), zlo + (ztop - zlo) * u01(rng));
+      const Eigen::Vector3d r = testing::draw3(u01, rng);
+      vt.p_M = MachinePoint(xm + side * (0.2 + 4.0 * r.x()), ylo + (yhi - ylo) * r.y(), zlo + (ztop - zlo) * r.z());
       const double speed = vmax * std::pow(10.0, 4.0 * u01(rng));
       Eigen::Vector3d h = vt.p_M.v;
-      const Eigen::Vector3d dir(-side, (u01(rng) - 0.5) * 0.3, (u01(rng) - 0.5) * 0.3);
+      // draw2 returns its first draw in y(): the z component here, as in the gcc runs.
+      const Eigen::Vector2d yz = testing::draw2(u01, rng);
+      const Eigen::Vector3d dir(-side, (yz.x() - 0.5) * 0.3, (yz.y() - 0.5) * 0.3);
       for (int k = 0; k < 40; ++k) {
         h += dir.normalized() * speed * T;
         h.z() = std::min(h.z(), ztop);

@@ -1,4 +1,4 @@
-set(MS_LIBS telemill::machine_app telemill::machine_sim telemill::machine_core telemill::core)
+set(MS_LIBS telemill::machine_app telemill::machine_sim telemill::machine_core telemill::core telemill_test_support)
 
 telemill_add_gtest(test_machine_site
   SOURCES test_validation.cpp test_commands.cpp test_watchdog.cpp test_stepper.cpp test_app.cpp

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 
+#include "draw.hpp"
 #include "support.hpp"
 
 namespace telemill::machine_site::test {
@@ -29,8 +30,12 @@ std::vector<Setpoint> dithering_descent(const MachineProfile& p, const MachinePo
       vz = std::max(-descent_mm_s, vz - p.axis[2].max_accel_mm_s2 * t);
       z += vz * t;
     }
-    out.push_back(
-        stream_setpoint(k, period_ns, k == 0 ? start : MachinePoint(start.x() + u(rng), start.y() + u(rng), z)));
+    MachinePoint sp = start;
+    if (k > 0) {
+      const Eigen::Vector2d xy = telemill::testing::draw2(u, rng);
+      sp = MachinePoint(start.x() + xy.x(), start.y() + xy.y(), z);
+    }
+    out.push_back(stream_setpoint(k, period_ns, sp));
   }
   return out;
 }

@@ -8,4 +8,4 @@ telemill_add_gtest(test_mesh_stl SOURCES test_stl.cpp LIBS telemill::mesh LABELS
 telemill_add_gtest(test_mesh_scene SOURCES test_scene.cpp LIBS telemill::mesh LABELS mesh)
 target_compile_definitions(test_mesh_scene PRIVATE TELEMILL_CONFIG_DIR="${TELEMILL_CONFIG_DIR}")
 telemill_add_gtest(test_mesh_fcl SOURCES test_fcl_defects.cpp LIBS telemill::mesh fcl telemill_test_support LABELS mesh)
-telemill_add_gtest(test_mesh_alloc SOURCES test_alloc.cpp LIBS telemill::mesh telemill_test_alloc_counter LABELS mesh)
+telemill_add_gtest(test_mesh_alloc SOURCES test_alloc.cpp LIBS telemill::mesh telemill_test_alloc_counter telemill_test_support LABELS mesh)

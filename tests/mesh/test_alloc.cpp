@@ -5,6 +5,7 @@
 #include <random>
 
 #include "alloc_counter.hpp"
+#include "draw.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
@@ -32,7 +33,8 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
     int contacts = 0;
     const std::uint64_t before = telemill::test::thread_allocations();
     for (int k = 0; k < 600; ++k) {
-      const MachinePoint target(Eigen::Vector3d(base + Eigen::Vector3d(6 * u(rng), 6 * u(rng), 2 + 3 * u(rng))));
+      const Eigen::Vector3d r = telemill::testing::draw3(u, rng);
+      const MachinePoint target(Eigen::Vector3d(base + Eigen::Vector3d(6 * r.x(), 6 * r.y(), 2 + 3 * r.z())));
       ASSERT_EQ(model.step(target, prof.update_period_s(), vt), Status::ok);
       contacts += vt.has(kCollision);
       MachinePoint out;
