@@ -412,10 +412,10 @@ inline bool gjk_distance_below(const ToolCore& core, const PointHull& hull, doub
 
 // The extent of the tool (core grown by its margin), over a move by d, along
 // a unit direction n: every point of the swept tool projects into [lo, hi],
-// and both ends are reached. The core's axis projects to a segment, its
-// radius and the margin widen it by a |n_xy| + margin, the move adds n . d on
-// its side. A plane test against anything on one side of lo or hi is then
-// exact for that direction.
+// and both ends are reached. The core's axis projects to a segment, which
+// the core's radius a and the margin widen by a |n_xy| + margin on each
+// side; the move adds n . d on its side. A plane test against anything
+// beyond lo or hi is then exact for that direction.
 struct Extent {
   double lo, hi;
 };

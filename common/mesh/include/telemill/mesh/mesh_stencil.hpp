@@ -51,8 +51,8 @@ struct MeshStencilOptions {
 };
 
 // Unit directions a query also culls along, beside the boxes: the contact
-// normals of a search. Any direction is correct; a contact normal culls far
-// more than the boxes do.
+// normals of a search. Any direction is correct; near a convex contact the
+// contact normal culls most of what the boxes let through.
 struct CullAxes {
   std::array<Eigen::Vector3d, 4> n;
   int count{0};
