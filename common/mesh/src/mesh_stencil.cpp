@@ -129,6 +129,13 @@ class PlaneCulls {
   int count_;
 };
 
+// The contact normals a search keeps, as the axes its queries cull along.
+CullAxes axes_of(const std::array<Eigen::Vector3d, 3>& normals, int count) {
+  CullAxes axes;
+  for (int i = 0; i < count; ++i) axes.n[static_cast<std::size_t>(axes.count++)] = normals[static_cast<std::size_t>(i)];
+  return axes;
+}
+
 // The triangle's own box: an exact, cheap rejection before GJK.
 Eigen::Vector3d lo_of(const Triangle& t) {
   return t.a.cwiseMin(t.b).cwiseMin(t.c);
@@ -590,9 +597,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
     const Triangle* owner = nullptr;
     // Each pass culls along the normals of the contacts it keeps.
-    CullAxes axes;
-    for (int i = 0; i < nn; ++i) axes.n[static_cast<std::size_t>(axes.count++)] = normals[static_cast<std::size_t>(i)];
-    const double lam = first_contact(x, goal, tools, n, owner, axes);
+    const double lam = first_contact(x, goal, tools, n, owner, axes_of(normals, nn));
     const bool reached = lam >= 1.0;
     x = reached ? goal : Eigen::Vector3d(x + lam * (goal - x));
     if (nw < static_cast<int>(waypoints.size())) waypoints[static_cast<std::size_t>(nw++)] = x;
@@ -629,11 +634,8 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // The queries below cull along the contacts' normals and the lift's
   // direction, their mean.
   Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  CullAxes axes;
-  for (int i = 0; i < nn; ++i) {
-    up += normals[static_cast<std::size_t>(i)];
-    axes.n[static_cast<std::size_t>(axes.count++)] = normals[static_cast<std::size_t>(i)];
-  }
+  for (int i = 0; i < nn; ++i) up += normals[static_cast<std::size_t>(i)];
+  CullAxes axes = axes_of(normals, nn);
   const bool has_up = up.squaredNorm() > 1e-12;
   if (has_up) up.normalize();
   if (has_up && nn > 1) axes.n[static_cast<std::size_t>(axes.count++)] = up;
