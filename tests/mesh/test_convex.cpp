@@ -54,6 +54,12 @@ double brute_distance(const tmm::ToolCore& core, const Eigen::Vector3d& a, const
   return best;
 }
 
+// Distance from a point to the core (a solid cylinder or a segment).
+double point_core(const tmm::ToolCore& c, const Eigen::Vector3d& p) {
+  const double rad = std::max(0.0, std::hypot(p.x() - c.axis_xy.x(), p.y() - c.axis_xy.y()) - c.a);
+  const double vz = std::max({0.0, c.z0 - p.z(), p.z() - c.z1});
+  return std::hypot(rad, vz);
+}
 // A random core, a segment or a cylinder, up to 3 mm tall; the margin is
 // left to the test.
 template <typename Rng>
@@ -253,6 +259,103 @@ TEST(Convex, DistanceBelowAgreesWithTheConvergedDistance) {
   h.p[2] = Eigen::Vector3d(0, 0.1, 0.5);
   EXPECT_FALSE(tmm::gjk_distance_below(core, h, 0.0));
   EXPECT_TRUE(tmm::gjk_distance_below(core, h, 1e-12));
+}
+
+// The distance from a cylinder core to a triangle, by nested ternary
+// searches over the triangle's barycentric coordinates: the distance from
+// a point to the core is convex, so each search converges, and nothing of
+// GJK is shared.
+double ternary_distance(const tmm::ToolCore& c, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                        const Eigen::Vector3d& cc) {
+  auto f = [&](double s, double t) { return point_core(c, a + s * (b - a) + t * (cc - a)); };
+  auto minimise = [](double hi, auto&& g) {
+    double lo = 0.0;
+    for (int i = 0; i < 64; ++i) {
+      const double m1 = lo + (hi - lo) / 3.0, m2 = hi - (hi - lo) / 3.0;
+      if (g(m1) < g(m2)) {
+        hi = m2;
+      } else {
+        lo = m1;
+      }
+    }
+    return g(0.5 * (lo + hi));
+  };
+  return minimise(1.0, [&](double s) { return minimise(1.0 - s, [&](double t) { return f(s, t); }); });
+}
+
+// GJK on a cylinder core converges to its tolerance: where the simplex of
+// crowded rim points makes no progress in rounding, it goes on from the
+// segment to the new support point. Without that, 4% of these runs stopped
+// early, the worst 1.7e-7 mm short.
+TEST(Convex, CylinderDistanceConvergesPastCrowdedRimPoints) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  int cases = 0, over_1nm = 0;
+  double worst = 0.0;
+  for (int i = 0; i < 1500; ++i) {
+    const tmm::ToolCore core = random_core(rng, u, r01, true);
+    tmm::PointHull h;
+    h.n = 3;
+    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
+    const double dist = tmm::gjk_distance(core, h).distance;
+    if (dist < 1e-6) continue;
+    const double ref = ternary_distance(core, h.p[0], h.p[1], h.p[2]);
+    ++cases;
+    over_1nm += std::abs(dist - ref) > 1e-9;
+    worst = std::max(worst, std::abs(dist - ref));
+    ASSERT_NEAR(dist, ref, 5e-8) << "case " << i << " radius " << core.a;
+  }
+  std::printf("cylinder GJK: %d separated cases, %d off by more than 1e-9 mm, worst %.3g mm\n", cases, over_1nm, worst);
+  EXPECT_GT(cases, 1000);
+}
+
+// A run warm-started from the last run's simplex gives the cold run's
+// distance, as the core moves past one triangle in small steps (what the
+// first-contact search does), in large jumps, and through the triangle.
+TEST(Convex, WarmStartedDistanceAgreesWithTheColdOne) {
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  int runs = 0, touching = 0;
+  double worst = 0.0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    tmm::ToolCore core = random_core(rng, u, r01, trial % 2 != 0);
+    tmm::PointHull h;
+    h.n = 3;
+    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
+    // Small steps for three trials in four, jumps of up to 3 mm otherwise;
+    // the core heads for the triangle's centroid, so many series end in
+    // contact.
+    const double step = trial % 4 == 3 ? 1.0 : 0.02;
+    const Eigen::Vector3d aim = (h.p[0] + h.p[1] + h.p[2]) / 3.0 - core.reference();
+    tmm::GjkSimplex warm;
+    for (int k = 0; k < 40; ++k) {
+      const tmm::GjkResult w = tmm::gjk_distance(core, h, warm);
+      const tmm::GjkResult c = tmm::gjk_distance(core, h);
+      ++runs;
+      touching += c.distance == 0.0;
+      // On a cylinder's rim GJK can stop short of its tolerance (a new
+      // support point that makes no progress, in rounding) by up to a few
+      // 1e-7 mm, cold or warm alike, so the two are held to 1e-6 mm of each
+      // other. The warm run's closest points must be points of the core and
+      // of the triangle, at its distance: a simplex that kept core points
+      // from before the move would not be.
+      worst = std::max(worst, std::abs(w.distance - c.distance));
+      ASSERT_NEAR(w.distance, c.distance, 1e-6) << "trial " << trial << " step " << k;
+      if (w.distance > 0.0) {
+        ASSERT_LT(point_core(core, w.on_core), 1e-9) << "trial " << trial << " step " << k;
+        ASSERT_LT((closest_on_triangle(w.on_hull, h.p[0], h.p[1], h.p[2]) - w.on_hull).norm(), 1e-9);
+        ASSERT_NEAR((w.on_core - w.on_hull).norm(), w.distance, 1e-9);
+      }
+      const Eigen::Vector3d jitter = telemill::testing::draw3(u, rng) * (step / 6.0);
+      const Eigen::Vector3d move = aim * (step / std::max(aim.norm(), 1e-9)) + jitter;
+      core.axis_xy += move.head<2>();
+      core.z0 += move.z();
+      core.z1 += move.z();
+    }
+  }
+  std::printf("warm start: %d runs, %d touching; worst difference to the cold run %.3g mm\n", runs, touching, worst);
+  EXPECT_GT(touching, 5000);
+  EXPECT_LT(touching, runs / 2);
 }
 
 // The tool's extent along a direction bounds every point of the swept tool

@@ -7,7 +7,9 @@
 // ball: ball end mill = vertical segment + ball(r); flat end mill = cylinder
 // of radius r, no ball; bull-nose = cylinder of radius r - rc + ball(rc).
 // So one support function serves all three, and distances are exact for all
-// three (within the GJK tolerance, 1e-9 mm).
+// three: within the GJK tolerance, 1e-9 mm, but for the few runs on a
+// cylinder's rim that still stall in rounding, within a few 1e-8 mm
+// (CylinderDistanceConvergesPastCrowdedRimPoints).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -26,6 +28,9 @@ struct ToolCore {
   double z0{0.0}, z1{0.0};
   double a{0.0};
   double margin{0.0};
+
+  // The bottom of the axis: a core's support points move with it.
+  Eigen::Vector3d reference() const { return Eigen::Vector3d(axis_xy.x(), axis_xy.y(), z0); }
 
   Eigen::Vector3d support(const Eigen::Vector3d& d) const {
     Eigen::Vector3d s(axis_xy.x(), axis_xy.y(), d.z() >= 0.0 ? z1 : z0);
@@ -57,11 +62,22 @@ struct PointHull {
   }
 };
 
+// A GJK run's final simplex, kept to warm-start the next run on the same
+// hull: its core points relative to the core's reference point (so the core
+// may move in between) and its hull points.
+struct GjkSimplex {
+  std::array<Eigen::Vector3d, 4> a_rel, b;
+  int n{0};
+};
+
 struct GjkResult {
   double distance{0.0};       // between the core and the hull (margin not subtracted)
   Eigen::Vector3d on_core{};  // closest points (meaningful when distance > 0)
   Eigen::Vector3d on_hull{};
   Eigen::Vector3d separation{};  // on_core - on_hull, from the simplex itself (the contact normal's direction)
+  // The gap of the plane normal to `separation` between the two sets: a
+  // lower bound on the distance, 0 when unknown.
+  double lower{0.0};
 };
 
 namespace detail {
@@ -314,25 +330,73 @@ namespace detail {
 // converging to the tolerance takes many (a flat end mill over a level facet
 // circles its rim). An undecided run ends as gjk_distance does, so the
 // answer is the same as comparing the converged distance.
-inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm, double threshold_mm, GjkResult& r) {
+//
+// With a positive `slack` it stops as soon as the bounds agree to within
+// slack times the lower bound's height above `floor_mm`: loose far above the
+// floor, to the tolerance at it. A series of runs that only needs the exact
+// distance once it comes near a floor (conservative advancement) then pays
+// for exactness once.
+struct GjkStop {
+  double tol_mm{1e-9};
+  double threshold_mm{0.0};
+  double floor_mm{0.0};
+  double slack{0.0};
+};
+
+inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, const GjkStop& stop, GjkResult& r,
+                      GjkSimplex* warm = nullptr) {
+  const double tol_mm = stop.tol_mm, threshold_mm = stop.threshold_mm;
   std::array<Eigen::Vector3d, 4> w, a, b;
   std::array<double, 4> lambda{1.0, 0.0, 0.0, 0.0};
   int n = 1;
-  a[0] = core.support(Eigen::Vector3d(hull.p[0].x() - core.axis_xy.x(), hull.p[0].y() - core.axis_xy.y(), 0.0) +
-                      Eigen::Vector3d(0, 0, hull.p[0].z() - 0.5 * (core.z0 + core.z1)));
-  b[0] = hull.p[0];
-  w[0] = a[0] - b[0];
-  Eigen::Vector3d v = w[0];
+  Eigen::Vector3d v;
+  const Eigen::Vector3d ref = core.reference();
+  bool warmed = false;
+  if (warm && warm->n > 0 && warm->n < 4) {
+    // The last run's simplex, its core points moved with the core. Its
+    // closest point is found afresh (the move may change which face holds
+    // it); a degenerate one falls back to the cold start.
+    n = warm->n;
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      a[k] = ref + warm->a_rel[k];
+      b[k] = warm->b[k];
+      w[k] = a[k] - b[k];
+    }
+    warmed = detail::closest_on_simplex_regions(w, a, b, n, v, lambda) && n < 4;
+  }
+  if (!warmed) {
+    n = 1;
+    lambda = {1.0, 0.0, 0.0, 0.0};
+    a[0] = core.support(Eigen::Vector3d(hull.p[0].x() - core.axis_xy.x(), hull.p[0].y() - core.axis_xy.y(), 0.0) +
+                        Eigen::Vector3d(0, 0, hull.p[0].z() - 0.5 * (core.z0 + core.z1)));
+    b[0] = hull.p[0];
+    w[0] = a[0] - b[0];
+    v = w[0];
+  }
+  // Every exit below that has a simplex leaves it for the next warm start.
+  auto keep = [&] {
+    if (!warm) return;
+    warm->n = n;
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      warm->a_rel[k] = a[k] - ref;
+      warm->b[k] = b[k];
+    }
+  };
   const bool decide = threshold_mm > 0.0;
   const double threshold2 = decide ? threshold_mm * threshold_mm : 0.0;
   for (int iter = 0; iter < 64; ++iter) {
     const double vv = v.squaredNorm();
     if (vv < 1e-24) {
       r.distance = 0.0;
+      r.lower = 0.0;
+      if (warm) warm->n = 0;
       return GjkEnd::converged;
     }
     if (vv < threshold2) {
       r.distance = std::sqrt(vv);
+      keep();
       return GjkEnd::below;
     }
     const Eigen::Vector3d d = -v;
@@ -341,12 +405,14 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm
     const Eigen::Vector3d ww = sa - sb;
     const double vn = std::sqrt(vv);
     const double gap = v.dot(ww) / vn;
+    r.lower = gap;
     if (decide && gap >= threshold_mm) {
       r.distance = gap;
+      keep();
       return GjkEnd::not_below;
     }
     // |v| - (v.w)/|v| bounds the error of |v| as the distance.
-    if (vn - gap <= tol_mm) break;
+    if (vn - gap <= std::max(tol_mm, stop.slack * (gap - stop.floor_mm))) break;
     bool dup = false;
     for (int i = 0; i < n; ++i) {
       if ((w[static_cast<std::size_t>(i)] - ww).squaredNorm() < 1e-28) dup = true;
@@ -367,7 +433,42 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm
     if (ok && n == 4) {
       // The origin is inside the tetrahedron.
       r.distance = 0.0;
+      r.lower = 0.0;
+      if (warm) warm->n = 0;
       return GjkEnd::converged;
+    }
+    if (ok && nv.squaredNorm() >= vv) {
+      // No progress from the new simplex, though the new point lies below
+      // v's plane by more than the tolerance: on a cylinder's rim the
+      // support points crowd together and the simplex's closest point is
+      // lost in rounding (about 4% of separated runs between random
+      // cylinders and triangles stopped there, up to 1.7e-7 mm short). The
+      // segment from v's own point (a convex combination, so a point of the
+      // sets' difference) to the new point is well conditioned, and GJK goes
+      // on from it.
+      Eigen::Vector3d av = Eigen::Vector3d::Zero(), bv = Eigen::Vector3d::Zero();
+      for (int i = 0; i < n0; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        av += lambda0[k] * a0[k];
+        bv += lambda0[k] * b0[k];
+      }
+      const Eigen::Vector3d wv = av - bv, e = ww - wv;
+      const double ee = e.squaredNorm();
+      const double t = ee > 0.0 ? std::clamp(-wv.dot(e) / ee, 0.0, 1.0) : 0.0;
+      const Eigen::Vector3d sv = wv + t * e;
+      if (sv.squaredNorm() < vv) {
+        w[0] = wv;
+        a[0] = av;
+        b[0] = bv;
+        w[1] = ww;
+        a[1] = sa;
+        b[1] = sb;
+        lambda = {1.0 - t, t, 0.0, 0.0};
+        n = 2;
+        v = sv;
+        r.lower = 0.0;
+        continue;
+      }
     }
     if (!ok || nv.squaredNorm() >= vv) {  // no progress: numerically converged
       w = w0;
@@ -378,6 +479,7 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm
       break;
     }
     v = nv;
+    r.lower = 0.0;  // the last gap was along the previous direction
   }
   r.distance = v.norm();
   r.separation = v;
@@ -387,6 +489,7 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm
     r.on_core += lambda[static_cast<std::size_t>(i)] * a[static_cast<std::size_t>(i)];
     r.on_hull += lambda[static_cast<std::size_t>(i)] * b[static_cast<std::size_t>(i)];
   }
+  keep();
   return GjkEnd::converged;
 }
 
@@ -396,7 +499,31 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, double tol_mm
 // they intersect. Accurate to `tol_mm`.
 inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, double tol_mm = 1e-9) {
   GjkResult r;
-  detail::gjk_run(core, hull, tol_mm, 0.0, r);
+  detail::gjk_run(core, hull, detail::GjkStop{tol_mm}, r);
+  return r;
+}
+
+// The same, warm-started from `warm` (the simplex a previous run on the same
+// hull left, with a core of the same shape anywhere) and leaving its own
+// simplex there. A series of runs as the tool moves in small steps past one
+// triangle (the conservative advancement of a first-contact search) then
+// starts each run next to its answer; a flat end mill's rim, where a cold
+// run takes some twenty iterations to converge, needs a few.
+inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, GjkSimplex& warm, double tol_mm = 1e-9) {
+  GjkResult r;
+  detail::gjk_run(core, hull, detail::GjkStop{tol_mm}, r, &warm);
+  return r;
+}
+
+// Warm-started too, but exact (to tol_mm) only near floor_mm: the run stops
+// once distance - lower <= slack * (lower - floor_mm). Its `lower` and
+// `separation` are then a separating plane: the core moved by s stays at
+// least lower + s . separation / |separation| from the hull, whatever the
+// accuracy of `distance`.
+inline GjkResult gjk_distance_near(const ToolCore& core, const PointHull& hull, GjkSimplex& warm, double floor_mm,
+                                   double slack, double tol_mm = 1e-9) {
+  GjkResult r;
+  detail::gjk_run(core, hull, detail::GjkStop{tol_mm, 0.0, floor_mm, slack}, r, &warm);
   return r;
 }
 
@@ -406,7 +533,7 @@ inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, doubl
 inline bool gjk_distance_below(const ToolCore& core, const PointHull& hull, double threshold_mm, double tol_mm = 1e-9) {
   if (!(threshold_mm > 0.0)) return false;
   GjkResult r;
-  const GjkEnd end = detail::gjk_run(core, hull, tol_mm, threshold_mm, r);
+  const GjkEnd end = detail::gjk_run(core, hull, detail::GjkStop{tol_mm, threshold_mm}, r);
   return end == GjkEnd::below || (end == GjkEnd::converged && r.distance < threshold_mm);
 }
 
