@@ -13,6 +13,12 @@ namespace {
 constexpr double kTouchMm = 1e-7;
 // Distances at or below this count as contact in the tests below.
 constexpr double kContactEpsMm = 1e-12;
+// The bracket of the lift off a convex surface is refined to this fraction
+// of the lift.
+constexpr double kLiftRefine = 0.25;
+// How loose a conservative-advancement step's distance may be, as a
+// fraction of how far it is above the stop.
+constexpr double kAdvanceSlack = 0.5;
 
 // Squared distance between the core (without its margin) and a box. Both
 // are a 2-D set times a z-interval, so the distance splits into a horizontal
@@ -73,6 +79,23 @@ bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Ve
 // hulls, would still call a hit, so the answers stay GJK's.
 constexpr double kPlaneGuardMm = 1e-6;
 
+// A triangle's own plane: a slab of no thickness (up to rounding).
+struct OwnPlane {
+  explicit OwnPlane(const Triangle& t) {
+    const Eigen::Vector3d cross = (t.b - t.a).cross(t.c - t.a);
+    const double len = cross.norm();
+    valid = len > 0.0;
+    if (!valid) return;
+    n = cross / len;
+    const double da = n.dot(t.a), db = n.dot(t.b), dc = n.dot(t.c);
+    dmin = std::min({da, db, dc});
+    dmax = std::max({da, db, dc});
+  }
+  Eigen::Vector3d n;
+  double dmin{0.0}, dmax{0.0};
+  bool valid{false};
+};
+
 class PlaneCulls {
  public:
   // For the tool (core c) moving by d, and hits closer than threshold_mm.
@@ -98,22 +121,20 @@ class PlaneCulls {
     }
     return false;
   }
-  bool triangle_far(const Triangle& t) const {
-    if (!enabled_) return false;
+  bool triangle_far(const Triangle& t) const { return enabled_ && (axes_far(t) || own_far(OwnPlane(t))); }
+  // The same with the triangle's own plane given, for a walk that makes
+  // two tests of each triangle.
+  bool triangle_far(const Triangle& t, const OwnPlane& own) const { return enabled_ && (axes_far(t) || own_far(own)); }
+
+ private:
+  bool axes_far(const Triangle& t) const {
     for (int i = 0; i < count_; ++i) {
       const auto k = static_cast<std::size_t>(i);
       if (std::max({n_[k].dot(t.a), n_[k].dot(t.b), n_[k].dot(t.c)}) <= limit_[k]) return true;
     }
-    // The triangle's own plane: a slab of no thickness (up to rounding).
-    const Eigen::Vector3d cross = (t.b - t.a).cross(t.c - t.a);
-    const double len = cross.norm();
-    if (!(len > 0.0)) return false;
-    const Eigen::Vector3d n = cross / len;
-    const double da = n.dot(t.a), db = n.dot(t.b), dc = n.dot(t.c);
-    return slab_far(n, std::min({da, db, dc}), std::max({da, db, dc}));
+    return false;
   }
-
- private:
+  bool own_far(const OwnPlane& own) const { return own.valid && slab_far(own.n, own.dmin, own.dmax); }
   // The tool stays clear of the slab dmin <= n . p <= dmax, on either side.
   bool slab_far(const Eigen::Vector3d& n, double dmin, double dmax) const {
     const Extent e = tool_extent_along(core_, n, d_);
@@ -344,15 +365,21 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   // The end is tested on its own too: a move tangent to a face makes the
   // swept hull flat, where GJK's answer is least accurate (to ~1e-7 mm);
   // the static test is well conditioned, and the next step starts there.
-  if (surface_hit(b, tool, axes)) return true;
-  const ToolCore core = tool.at(a);
+  // One walk serves both: whatever the swept tool keeps clear of, the tool
+  // at the end does too, so the swept culls hold for both tests.
+  const ToolCore core = tool.at(a), end = tool.at(b);
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
   const double dn = d.norm();
   const PlaneCulls planes(opt_.plane_culls, axes, core, d, below);
+  const PlaneCulls end_planes(opt_.plane_culls, axes, end, Eigen::Vector3d::Zero(), below);
   auto leaf = [&](const Triangle& t) {
-    return !swept_box_far(core, lo_of(t), hi_of(t), d, dn, below) && !planes.triangle_far(t) &&
-           tool_closer_than(core, swept_hull_of(t, d), below);
+    const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
+    if (swept_box_far(core, lo, hi, d, dn, below)) return false;
+    const OwnPlane own(t);
+    if (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && tool_closer_than(end, hull_of(t), below))
+      return true;
+    return !planes.triangle_far(t, own) && tool_closer_than(core, swept_hull_of(t, d), below);
   };
   return bvh_.visit_ordered(
       [&](const BvhNode& nd, double& key) {
@@ -491,11 +518,12 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   };
   auto leaf = [&](const Triangle& t) {
     if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t)) return false;
-    if (!tool_closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm)) return false;
     // Met on this move, but no sooner than the contact already known
     // when the move up to it keeps `rest` away: one swept test instead
-    // of the advancement below.
+    // of the advancement below. Once a contact is known this shorter test
+    // rejects most triangles, so it goes first.
     if (lam_min < 1.0 && !tool_closer_than(tool_a, swept_hull_of(t, lam_min * d), rest)) return false;
+    if (!tool_closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm)) return false;
     // Conservative advancement: the distance is convex along a straight
     // translation, so stepping by distance / approach-rate never passes
     // the contact.
@@ -503,10 +531,21 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     double lam = 0.0;
     double stop = rest;
     Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+    // Each run starts from the last one's simplex: the tool has moved a
+    // little past the same triangle.
+    GjkSimplex simplex;
     for (int k = 0; k < 24; ++k) {
       const ToolCore c = tools.advance->at(a + lam * d);
-      const GjkResult g = gjk_distance(c, h);
+      // Exact only near the stop. Further out the run ends early, and its
+      // separating plane, which holds whatever the run's accuracy, bounds
+      // the step: moved by s, the tool stays at least f_plane - s . n from
+      // the triangle. Near the stop (or where GJK stalled, when its plane
+      // can be far below the distance) the step is the distance's, as for a
+      // converged run.
+      const double floor_mm = c.margin + (k == 0 ? rest : stop);
+      const GjkResult g = gjk_distance_near(c, h, simplex, floor_mm, kAdvanceSlack);
       const double f = g.distance - c.margin;
+      const double f_plane = g.lower - c.margin;
       if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
       n = contact_normal(c, h, g, t);
       // The distance is convex along the move: once it is not
@@ -521,7 +560,7 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
         break;
       }
       if (f <= stop) break;
-      lam += (f - stop) / rate;
+      lam += ((f_plane > stop ? f_plane : f) - stop) / rate;
       if (lam >= 1.0) {
         lam = 1.0;
         break;
@@ -662,9 +701,14 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
         ok = clear(hi);
       }
       if (ok) {
-        // Refined to a sixteenth of the bracket, but no finer than the skin
-        // the search's own stops keep from the surface.
-        for (int k = 0; k < 4 && hi - lo > opt_.skin_mm; ++k) {
+        // Refined until the bracket is a quarter of the lift (so the lift is
+        // at most a third above the least that clears), at most four
+        // halvings, and no finer than the skin the search's own stops keep
+        // from the surface. Each halving is a swept query, and finer buys
+        // little: a start a skin off the surface lets the chord dip only a
+        // little below its tangent leave, so the least lift is not far
+        // below the first guess.
+        for (int k = 0; k < 4 && hi - lo > std::max(opt_.skin_mm, kLiftRefine * hi); ++k) {
           const double mid = 0.5 * (lo + hi);
           (clear(mid) ? hi : lo) = mid;
         }
