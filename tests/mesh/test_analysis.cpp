@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <functional>
 #include <random>
@@ -127,6 +128,35 @@ std::vector<MachinePoint> haptic_points(Wander w, int steps) {
   return h;
 }
 
+// The hard parts (thin wall, deep pocket, V-groove), placed on the hobby
+// router's table, and the three tools every run on them uses.
+Eigen::Vector3d table_base(const MachineProfile& prof) {
+  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
+  return Eigen::Vector3d(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
+}
+std::vector<tmm::testing::TestPart> hard_parts(const Eigen::Vector3d& base) {
+  std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
+                                            tmm::testing::v_corner()};
+  for (auto& part : parts) {
+    for (auto& b : part.bodies) {
+      for (auto& v : b.vertices) v += base;
+    }
+  }
+  return parts;
+}
+const std::array<ToolShape, 3> kThreeTools{ToolShape{ToolKind::ball, 1.5, 0.0, 30.0},
+                                           ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
+                                           ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}};
+
+// 4000 steps of a hand wandering over and into a placed part, from 1 mm
+// above it.
+Outcome run_on_part(const VirtualToolModel& m, const tmm::testing::TestPart& part, const Eigen::Vector3d& base,
+                    std::uint32_t seed) {
+  const Wander w(seed, part.lo + base, part.hi + base, 0.5);
+  const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
+  return run(m, start, w, 4000);
+}
+
 }  // namespace
 
 // Mesh versions of the analytic sphere bump (ball and flat end mill) give the
@@ -238,21 +268,12 @@ class HardParts : public ::testing::TestWithParam<int> {};
 
 TEST_P(HardParts, NeverPenetratesAndKeepsTheLimits) {
   const MachineProfile prof = machine_profile_by_name("hobby-router");
-  const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
-  const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
-  std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
-                                            tmm::testing::v_corner()};
-  auto part = parts[static_cast<std::size_t>(GetParam())];
-  for (auto& b : part.bodies) {
-    for (auto& v : b.vertices) v += base;
-  }
-  for (const ToolShape tool : {ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0},
-                               ToolShape{ToolKind::bull_nose, 1.5, 0.5, 30.0}}) {
+  const Eigen::Vector3d base = table_base(prof);
+  const auto part = hard_parts(base)[static_cast<std::size_t>(GetParam())];
+  for (const ToolShape& tool : kThreeTools) {
     const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), part.name);
     const VirtualToolModel m(prof, mesh, ContactModel::sliding);
-    const Wander w(17u + static_cast<std::uint32_t>(GetParam()), part.lo + base, part.hi + base, 0.5);
-    const MachinePoint start(Eigen::Vector3d(base + Eigen::Vector3d(0.0, 0.0, part.hi.z() + 1.0)));
-    const Outcome o = run(m, start, w, 4000);
+    const Outcome o = run_on_part(m, part, base, 17u + static_cast<std::uint32_t>(GetParam()));
     EXPECT_GT(o.collisions, 200) << part.name;
     EXPECT_LE(o.longest_stall, kMaxStallSteps) << part.name << ": stuck until step " << o.longest_stall_end;
     expect_limits(prof, o.path, part.name);
@@ -309,4 +330,42 @@ TEST(Liveness, TheToolKeepsFollowingTheHandOverACurvedPart) {
       EXPECT_LE(o.longest_stall, kMaxStallSteps) << "seed " << seed << ": stuck until step " << o.longest_stall_end;
     }
   }
+}
+
+const char* kind_name(ToolKind k) {
+  return k == ToolKind::ball ? "ball" : k == ToolKind::flat ? "flat" : "bull-nose";
+}
+
+// A survey, not part of the suite (run it with --gtest_also_run_disabled_tests
+// --gtest_filter='*Survey*'): the hard parts with three tools on many more
+// seeds than HardParts draws, SURVEY_SEEDS seeds from SURVEY_SEED0 (8 from
+// 100 by default), printing each run's longest stall and a summary. Stalls
+// are counted, not asserted: it measures how often the rarer ways of
+// standing still occur. Penetration is still asserted.
+TEST(LivenessSurvey, DISABLED_HardPartsOnManySeeds) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d base = table_base(prof);
+  const auto env_int = [](const char* name, int fallback) {
+    const char* v = std::getenv(name);
+    return v ? std::atoi(v) : fallback;
+  };
+  const int seed0 = env_int("SURVEY_SEED0", 100), seeds = env_int("SURVEY_SEEDS", 8);
+  int runs = 0, stalled = 0, longest = 0;
+  for (const auto& part : hard_parts(base)) {
+    for (const ToolShape& tool : kThreeTools) {
+      const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), part.name);
+      const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+      for (int seed = seed0; seed < seed0 + seeds; ++seed) {
+        const Outcome o = run_on_part(m, part, base, static_cast<std::uint32_t>(seed));
+        ++runs;
+        stalled += o.longest_stall > kMaxStallSteps;
+        longest = std::max(longest, o.longest_stall);
+        std::printf("%s, %s, seed %d: longest stall %d (ending at step %d)\n", part.name.c_str(), kind_name(tool.kind),
+                    seed, o.longest_stall, o.longest_stall_end);
+        expect_no_penetration(*mesh, o.path, part.name);
+      }
+    }
+  }
+  std::printf("survey: %d runs, %d stalled for more than %d steps, longest %d\n", runs, stalled, kMaxStallSteps,
+              longest);
 }

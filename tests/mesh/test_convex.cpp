@@ -60,6 +60,15 @@ double point_core(const tmm::ToolCore& c, const Eigen::Vector3d& p) {
   const double vz = std::max({0.0, c.z0 - p.z(), p.z() - c.z1});
   return std::hypot(rad, vz);
 }
+// A triangle with its corners drawn from u in each coordinate.
+template <typename Rng>
+tmm::PointHull random_triangle(Rng& rng, std::uniform_real_distribution<double>& u) {
+  tmm::PointHull h;
+  h.n = 3;
+  for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
+  return h;
+}
+
 // A random core, a segment or a cylinder, up to 3 mm tall; the margin is
 // left to the test.
 template <typename Rng>
@@ -82,9 +91,7 @@ TEST(Convex, SegmentCoreMatchesPointTriangleDistance) {
     tmm::ToolCore core{{u(rng), u(rng)}, 0.0, 0.0, 0.0, 0.0};
     core.z0 = u(rng);
     core.z1 = core.z0 + std::abs(u(rng));
-    tmm::PointHull h;
-    h.n = 3;
-    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
+    const tmm::PointHull h = random_triangle(rng, u);
     const auto g = tmm::gjk_distance(core, h);
     const double ref = brute_distance(core, h.p[0], h.p[1], h.p[2]);
     // The sampled reference is an upper bound, close to the truth.
@@ -294,9 +301,7 @@ TEST(Convex, CylinderDistanceConvergesPastCrowdedRimPoints) {
   double worst = 0.0;
   for (int i = 0; i < 1500; ++i) {
     const tmm::ToolCore core = random_core(rng, u, r01, true);
-    tmm::PointHull h;
-    h.n = 3;
-    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
+    const tmm::PointHull h = random_triangle(rng, u);
     const double dist = tmm::gjk_distance(core, h).distance;
     if (dist < 1e-6) continue;
     const double ref = ternary_distance(core, h.p[0], h.p[1], h.p[2]);
@@ -319,9 +324,7 @@ TEST(Convex, WarmStartedDistanceAgreesWithTheColdOne) {
   double worst = 0.0;
   for (int trial = 0; trial < 4000; ++trial) {
     tmm::ToolCore core = random_core(rng, u, r01, trial % 2 != 0);
-    tmm::PointHull h;
-    h.n = 3;
-    for (int k = 0; k < 3; ++k) h.p[static_cast<std::size_t>(k)] = telemill::testing::draw3(u, rng);
+    const tmm::PointHull h = random_triangle(rng, u);
     // Small steps for three trials in four, jumps of up to 3 mm otherwise;
     // the core heads for the triangle's centroid, so many series end in
     // contact.
