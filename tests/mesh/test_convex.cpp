@@ -290,10 +290,11 @@ double ternary_distance(const tmm::ToolCore& c, const Eigen::Vector3d& a, const 
   return minimise(1.0, [&](double s) { return minimise(1.0 - s, [&](double t) { return f(s, t); }); });
 }
 
-// GJK on a cylinder core converges to its tolerance: where the simplex of
-// crowded rim points makes no progress in rounding, it goes on from the
-// segment to the new support point. Without that, 4% of these runs stopped
-// early, the worst 1.7e-7 mm short.
+// GJK on a cylinder core gets within 5e-8 mm of the distance on these runs:
+// where the simplex of crowded rim points makes no progress in rounding, it
+// goes on from the segment to the new support point. Without that, 4% of
+// these runs stopped early, the worst 1.7e-7 mm short. (Rarer stalls remain
+// on other inputs; see docs/mesh.md.)
 TEST(Convex, CylinderDistanceConvergesPastCrowdedRimPoints) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);

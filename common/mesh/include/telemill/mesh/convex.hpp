@@ -7,9 +7,9 @@
 // ball: ball end mill = vertical segment + ball(r); flat end mill = cylinder
 // of radius r, no ball; bull-nose = cylinder of radius r - rc + ball(rc).
 // So one support function serves all three, and distances are exact for all
-// three: within the GJK tolerance, 1e-9 mm, but for the few runs on a
-// cylinder's rim that still stall in rounding, within a few 1e-8 mm
-// (CylinderDistanceConvergesPastCrowdedRimPoints).
+// three: within the GJK tolerance, 1e-9 mm, but for the runs on a
+// cylinder's rim that still stall in rounding (about 1% by more than 1e-8 mm,
+// rarely by a few 1e-7 mm; CylinderDistanceConvergesPastCrowdedRimPoints).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
