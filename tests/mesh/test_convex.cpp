@@ -333,7 +333,7 @@ TEST(Convex, WarmStartedDistanceAgreesWithTheColdOne) {
     const Eigen::Vector3d aim = (h.p[0] + h.p[1] + h.p[2]) / 3.0 - core.reference();
     tmm::GjkSimplex warm;
     for (int k = 0; k < 40; ++k) {
-      const tmm::GjkResult w = tmm::gjk_distance(core, h, warm);
+      const tmm::GjkResult w = tmm::gjk_distance_near(core, h, warm, 0.0, 0.0);  // no slack: converged
       const tmm::GjkResult c = tmm::gjk_distance(core, h);
       ++runs;
       touching += c.distance == 0.0;

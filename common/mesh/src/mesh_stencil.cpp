@@ -343,11 +343,13 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
     throw std::invalid_argument("stencil: bad options");
 }
 
-bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool, const CullAxes& axes) const noexcept {
+bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
   const double reach2 = (below + core.margin) * (below + core.margin);
-  const PlaneCulls planes(opt_.plane_culls, axes, core, Eigen::Vector3d::Zero(), below);
+  // No contact normals to cull along here: the node slabs and the triangles'
+  // own planes.
+  const PlaneCulls planes(opt_.plane_culls, CullAxes{}, core, Eigen::Vector3d::Zero(), below);
   auto leaf = [&](const Triangle& t) {
     return !box_far(core, lo_of(t), hi_of(t), below) && !planes.triangle_far(t) &&
            tool_closer_than(core, hull_of(t), below);

@@ -505,18 +505,12 @@ inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, doubl
 
 // The same, warm-started from `warm` (the simplex a previous run on the same
 // hull left, with a core of the same shape anywhere) and leaving its own
-// simplex there. A series of runs as the tool moves in small steps past one
-// triangle (the conservative advancement of a first-contact search) then
-// starts each run next to its answer; a flat end mill's rim, where a cold
-// run takes some twenty iterations to converge, needs a few.
-inline GjkResult gjk_distance(const ToolCore& core, const PointHull& hull, GjkSimplex& warm, double tol_mm = 1e-9) {
-  GjkResult r;
-  detail::gjk_run(core, hull, detail::GjkStop{tol_mm}, r, &warm);
-  return r;
-}
-
-// Warm-started too, but exact (to tol_mm) only near floor_mm: the run stops
-// once distance - lower <= slack * (lower - floor_mm). Its `lower` and
+// simplex there: a series of runs as the tool moves in small steps past one
+// triangle (conservative advancement) starts each run next to its answer,
+// and a flat end mill's rim, where a cold run takes some twenty iterations,
+// needs a few. Exact (to tol_mm) only near floor_mm: with a positive slack
+// the run stops once distance - lower <= slack * (lower - floor_mm); with
+// none it converges as gjk_distance does. Its `lower` and
 // `separation` are then a separating plane: the core moved by s stays at
 // least lower + s . separation / |separation| from the hull, whatever the
 // accuracy of `distance`.

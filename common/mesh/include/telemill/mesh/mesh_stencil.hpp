@@ -85,7 +85,7 @@ class MeshStencil final : public Stencil {
 
  private:
   // Overlap of the tool, shrunk by the touch tolerance, with any triangle.
-  bool surface_hit(const Eigen::Vector3d& p, const ToolModel& tool, const CullAxes& axes = {}) const noexcept;
+  bool surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept;
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
