@@ -20,6 +20,7 @@
 #include "wander.hpp"
 
 using namespace telemill;
+using telemill::testing::could_approach;
 using telemill::testing::kMaxStallSteps;
 using telemill::testing::Outcome;
 using telemill::testing::run;
@@ -329,6 +330,40 @@ TEST(Liveness, TheToolKeepsFollowingTheHandOverACurvedPart) {
       EXPECT_GT(o.collisions, 1000) << "seed " << seed;
       EXPECT_LE(o.longest_stall, kMaxStallSteps) << "seed " << seed << ": stuck until step " << o.longest_stall_end;
     }
+  }
+}
+
+// A bull-nose tool that touches a face within rounding and is drawn away
+// from it moves. GJK on the hull of the move put the swept tool 1e-10 mm
+// inside the face it leaves, so every move was refused and the tool stood
+// still for 98 and 99 steps (states recorded from the survey below: the thin
+// wall, seed 121, and the deep pocket, seed 200).
+TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d base = table_base(prof);
+  const auto parts = hard_parts(base);
+  struct Recorded {
+    int part;
+    Eigen::Vector3d p_M, hand_M;
+  };
+  for (const Recorded& r : {Recorded{0,
+                                     {44.696691268562141, 39.199999899732084, 8.8711440243527591},
+                                     {44.797024848460666, 39.419165913608055, 9.1814299115914739}},
+                            Recorded{1,
+                                     {49.499999900000496, 38.000000100000136, 13.544742735540181},
+                                     {47.709743995382553, 40.482969781072946, 9.2879143239809796}}}) {
+    const auto& part = parts[static_cast<std::size_t>(r.part)];
+    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, kThreeTools[2], base.z(), part.name);
+    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+    VirtualTool vt;
+    vt.p_M = MachinePoint(r.p_M);
+    ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << part.name;
+    ASSERT_TRUE(could_approach(*mesh, r.p_M, r.hand_M)) << part.name;
+    const MachinePoint before = vt.p_M;
+    ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
+    EXPECT_GT(distance(vt.p_M, before), 1e-4) << part.name << ": the tool stayed put";
+    EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << part.name;
+    EXPECT_FALSE(mesh->sweep_collides(before, vt.p_M)) << part.name;
   }
 }
 

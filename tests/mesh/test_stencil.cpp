@@ -252,3 +252,50 @@ TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
   EXPECT_GT(compared, 5000);
   EXPECT_GT(slid, 1000) << "too few searches met the parts";
 }
+
+// A sweep judged free is free all along: every point of it passes
+// collides(). The braking guard relies on this (a braking step lands inside
+// a sweep an earlier step verified), and the swept test's shortcut for a
+// start that touches a face within rounding and leaves it (a tool with a
+// margin, leaving along the separation) must keep it. The starts here touch
+// the parts as closely as collides() allows, and the moves leave, slide
+// along and enter the surface.
+TEST(MeshStencil, ASweepJudgedFreeIsFreeAllAlongIt) {
+  const std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
+                                                  tmm::testing::v_corner()};
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int free_sweeps = 0, touching = 0;
+  for (const auto& part : parts) {
+    for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
+      const tmm::MeshStencil s(part.bodies, tool, -100.0, part.name);
+      for (int k = 0; k < 1000; ++k) {
+        // Bisected on collides() along a random line through the part's box:
+        // free, and as close to the surface as rounding allows.
+        const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
+        const Eigen::Vector3d dir = telemill::testing::draw3(g, rng).normalized();
+        Eigen::Vector3d in = p, out = p + 12.0 * dir;
+        if (!s.collides(MachinePoint(in)) || s.collides(MachinePoint(out))) continue;
+        for (int it = 0; it < 60; ++it) {
+          const Eigen::Vector3d mid = 0.5 * (in + out);
+          (s.collides(MachinePoint(mid)) ? in : out) = mid;
+        }
+        const MachinePoint from(out);
+        ++touching;
+        for (const double len : {1e-3, 0.02, 0.3}) {
+          const MachinePoint to(Eigen::Vector3d(from.v + len * telemill::testing::draw3(g, rng).normalized()));
+          if (s.sweep_collides(from, to)) continue;
+          ++free_sweeps;
+          for (int j = 1; j <= 32; ++j) {
+            const MachinePoint q(Eigen::Vector3d(from.v + (j / 32.0) * (to.v - from.v)));
+            ASSERT_FALSE(s.collides(q)) << part.name << " from " << from.v.transpose() << " to " << to.v.transpose()
+                                        << " at " << j << "/32";
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(touching, 1000);
+  EXPECT_GT(free_sweeps, 1500);
+}

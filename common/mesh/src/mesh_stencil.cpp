@@ -196,6 +196,34 @@ bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm
   return gjk_distance_below(c, h, threshold_mm + c.margin);
 }
 
+// A second opinion on a swept hit, from the start alone. GJK on the hull of
+// a long move is ill-conditioned near contact: for a start that touches a
+// facet within 1e-10 mm and moves away from it, it put the swept tool
+// 1.2e-10 mm inside, and every move from there was refused. Touching within
+// rounding is where the braking guard leaves the tool, so this decides
+// whether it can leave. For a tool with a margin (a ball or a corner radius)
+// the core stands that far off the triangle, so its distance there is well
+// conditioned. That distance is convex along a translation, with slope
+// d . n at the start (n the unit separation), so a move that leaves along n
+// never comes nearer than the start. GJK's own bounds (the distance lies
+// between its separating plane's gap and its result) put the separation s
+// it returns within e = acos(gap / distance) of n, so a move with
+// d . s > 2 e |d| leaves. Near contact e is some 1e-5 rad: a bull-nose tool
+// resting on a wall 1.01e-12 mm beyond the threshold, drawn away at 2e-4
+// rad, stood still under a fixed slope of 1e-2. A flat end mill touches
+// with its core, where the separation is lost in rounding: no second
+// opinion.
+constexpr double kLeaveMarginMm = 1e-3;
+
+bool leaves_along_separation(const ToolCore& c, const Triangle& t, const Eigen::Vector3d& d, double threshold_mm) {
+  if (c.margin < kLeaveMarginMm) return false;
+  const GjkResult g = gjk_distance(c, hull_of(t));
+  if (!(g.distance - c.margin >= threshold_mm) || !(g.lower > 0.0)) return false;
+  const double cos_bound = std::min(1.0, g.lower / g.distance);
+  const double error_rad = std::sqrt(1.0 - cos_bound * cos_bound);
+  return d.dot(g.separation) > (2.0 * error_rad + 1e-9) * d.norm() * g.separation.norm();
+}
+
 // The contact normal (C-space, away from the triangle) of a core at core
 // distance g.distance from it: GJK's separation direction. A core that
 // touches (a flat end mill has no margin, so it touches with its core) gives
@@ -381,7 +409,8 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
     const OwnPlane own(t);
     if (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && tool_closer_than(end, hull_of(t), below))
       return true;
-    return !planes.triangle_far(t, own) && tool_closer_than(core, swept_hull_of(t, d), below);
+    return !planes.triangle_far(t, own) && tool_closer_than(core, swept_hull_of(t, d), below) &&
+           !leaves_along_separation(core, t, d, below);
   };
   return bvh_.visit_ordered(
       [&](const BvhNode& nd, double& key) {
