@@ -367,6 +367,49 @@ TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
   }
 }
 
+// A flat end mill that a braking step left inside the touch margin (a
+// braking step lands inside a sweep an earlier step verified, and GJK on that
+// sweep's hull is only good to about 1e-10 mm) moves again once the hand
+// draws it away. The search from there loosened to the start tool, but the
+// braking guard judged its answers with the touch tool, which every move
+// from such a start hits: the tool stood still for 75 and 129 steps (states
+// recorded from the survey: the thin wall, seed 204, and the deep pocket,
+// seed 135).
+TEST(Liveness, AToolLeftInsideTheTouchMarginLeavesIt) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d base = table_base(prof);
+  const auto parts = hard_parts(base);
+  struct Recorded {
+    int part;
+    Eigen::Vector3d p_M, step_M, hand_M;
+  };
+  for (const Recorded& r : {Recorded{0,
+                                     {54.324678455197919, 39.199999898776412, 4.9765615598168136},
+                                     {0.0, 0.0, 0.0},
+                                     {45.077837245928599, 35.973052664273624, 12.062203307565323}},
+                            Recorded{1,
+                                     {50.50000010015296, 38.000000099995589, 12.437851573699753},
+                                     {2.3438730181809877e-11, 9.7405252046157662e-11, 0.023671875142356719},
+                                     {53.590090499728426, 39.25118124239988, 18.906495771790627}}}) {
+    const auto& part = parts[static_cast<std::size_t>(r.part)];
+    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, kThreeTools[1], base.z(), part.name);
+    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+    ASSERT_TRUE(mesh->collides(MachinePoint(r.p_M))) << part.name << ": the state must lie inside the margin";
+    VirtualTool vt;
+    vt.p_M = MachinePoint(r.p_M);
+    vt.step_M = MachineVec(r.step_M);
+    std::vector<MachinePoint> path{vt.p_M};
+    for (int k = 0; k < 5; ++k) {
+      ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
+      path.push_back(vt.p_M);
+    }
+    // It may slide on inside the margin (by some 1e-10 mm), but not deeper.
+    EXPECT_GT(distance(path.back(), path.front()), 0.1) << part.name << ": the tool stayed put";
+    EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - r.p_M).norm()) << part.name;
+    expect_no_penetration(*mesh, path, part.name);
+  }
+}
+
 const char* kind_name(ToolKind k) {
   return k == ToolKind::ball ? "ball" : k == ToolKind::flat ? "flat" : "bull-nose";
 }

@@ -362,7 +362,7 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
       tool_(tool),
       touch_tool_(tool.eroded(kTouchMm)),
       verify_tool_(tool.eroded(0.5 * kTouchMm)),
-      start_tool_(tool.eroded(1e-6)),
+      start_tools_{tool.eroded(1e-6), tool.eroded(1e-5)},
       plane_z_mm_(plane_z_mm),
       description_(std::move(description)),
       opt_(options) {
@@ -485,13 +485,30 @@ bool MeshStencil::collides(const MachinePoint& p_M) const noexcept {
   return inside_solid(core_middle(p_M.v));
 }
 
+const ToolModel* MeshStencil::start_tool_at(const Eigen::Vector3d& p) const noexcept {
+  for (const ToolModel& t : start_tools_) {
+    if (!surface_hit(p, t)) return &t;
+  }
+  return nullptr;
+}
+
 bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_M) const noexcept {
   if (!a_M.all_finite() || !b_M.all_finite()) return true;
   if (std::min(a_M.z(), b_M.z()) < plane_z_mm_ - kTouchMm) return true;
   if (bvh_.empty()) return false;
+  // A start inside the touch margin (where a braking step can land: it lies
+  // inside a sweep an earlier step verified, and GJK on that sweep's hull is
+  // only good to about 1e-10 mm) is judged with the start tool nearest_free()
+  // searches from there, or every move would be refused and the tool would
+  // stand still for good. The search's stops bring the tool back outside
+  // the margin.
+  if (swept_hit(a_M.v, b_M.v, touch_tool_)) {
+    if (!surface_hit(a_M.v, touch_tool_)) return true;
+    const ToolModel* loose = start_tool_at(a_M.v);
+    if (loose == nullptr || swept_hit(a_M.v, b_M.v, *loose)) return true;
+  }
   // A connected swept volume that meets no surface lies wholly inside or
   // wholly outside: the start decides.
-  if (swept_hit(a_M.v, b_M.v, touch_tool_)) return true;
   return inside_solid(core_middle(a_M.v));
 }
 
@@ -613,7 +630,7 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   if (!from_M.all_finite() || !target_M.all_finite()) return Status::non_finite_input;
   const Eigen::Vector3d from = from_M.v;
   const Eigen::Vector3d target = target_M.v;
-  // The start is accepted up to 1e-6 mm of overlap: results are verified
+  // The start is accepted up to 1e-5 mm of overlap: results are verified
   // with a margin, but GJK near flat (tangent) configurations is only good
   // to ~1e-7 mm, and refusing a start that close would freeze the tool.
   if (from.z() < plane_z_mm_ - kTouchMm) return Status::infeasible;
@@ -628,8 +645,8 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   if (surface_hit(from, verify_tool_)) {
     if (!surface_hit(from, touch_tool_)) {
       tools = SearchTools{&touch_tool_, &touch_tool_};
-    } else if (!surface_hit(from, start_tool_)) {
-      tools = SearchTools{&start_tool_, &start_tool_};
+    } else if (const ToolModel* loose = start_tool_at(from)) {
+      tools = SearchTools{loose, loose};
     } else {
       return Status::infeasible;
     }

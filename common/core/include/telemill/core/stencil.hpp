@@ -24,7 +24,10 @@ class Stencil {
   // (touching the boundary is allowed).
   virtual bool collides(const MachinePoint& p_M) const noexcept = 0;
 
-  // True when any point of the straight move a_M -> b_M collides.
+  // True when any point of the straight move a_M -> b_M collides. A start
+  // that itself collides by no more than a stencil's numerical tolerance
+  // (where rounding in an earlier sweep can leave a braking step) may be
+  // judged with that tolerance, so the tool can move on from it.
   virtual bool sweep_collides(const MachinePoint& a_M, const MachinePoint& b_M) const noexcept = 0;
 
   // Sliding remediation. from_M is a free position (the previous virtual

@@ -86,6 +86,8 @@ class MeshStencil final : public Stencil {
  private:
   // Overlap of the tool, shrunk by the touch tolerance, with any triangle.
   bool surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept;
+  // The first of start_tools_ free at p, or null.
+  const ToolModel* start_tool_at(const Eigen::Vector3d& p) const noexcept;
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
@@ -106,7 +108,12 @@ class MeshStencil final : public Stencil {
   ToolModel tool_;
   ToolModel touch_tool_;   // collides(): shrunk by the touch tolerance
   ToolModel verify_tool_;  // remediation results: shrunk by half of it, a margin against rounding
-  ToolModel start_tool_;   // the start of a search: shrunk by 1e-6 mm
+  // A start inside the touch margin is searched, and its sweeps judged, with
+  // the first of these free there: shrunk by 1e-6 mm, then by 1e-5 mm. A
+  // braking step lands inside a sweep judged with the first, so it can
+  // graze that tool's own margin; the second keeps the tool moving from
+  // there. Both are far below the 1 um the remediation promises.
+  std::array<ToolModel, 2> start_tools_;
   double plane_z_mm_;
   std::string description_;
   MeshStencilOptions opt_;
