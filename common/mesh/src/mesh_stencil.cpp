@@ -391,7 +391,7 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) c
 }
 
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
-                            const CullAxes& axes) const noexcept {
+                            const CullAxes& axes, const Triangle** hit) const noexcept {
   // The end is tested on its own too: a move tangent to a face makes the
   // swept hull flat, where GJK's answer is least accurate (to ~1e-7 mm);
   // the static test is well conditioned, and the next step starts there.
@@ -407,10 +407,12 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
     const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
     if (swept_box_far(core, lo, hi, d, dn, below)) return false;
     const OwnPlane own(t);
-    if (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && tool_closer_than(end, hull_of(t), below))
-      return true;
-    return !planes.triangle_far(t, own) && tool_closer_than(core, swept_hull_of(t, d), below) &&
-           !leaves_along_separation(core, t, d, below);
+    const bool met = (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) &&
+                      tool_closer_than(end, hull_of(t), below)) ||
+                     (!planes.triangle_far(t, own) && tool_closer_than(core, swept_hull_of(t, d), below) &&
+                      !leaves_along_separation(core, t, d, below));
+    if (met && hit) *hit = &t;
+    return met;
   };
   return bvh_.visit_ordered(
       [&](const BvhNode& nd, double& key) {
@@ -502,7 +504,15 @@ bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_
   // searches from there, or every move would be refused and the tool would
   // stand still for good. The search's stops bring the tool back outside
   // the margin.
-  if (swept_hit(a_M.v, b_M.v, touch_tool_)) {
+  const Triangle* hit = nullptr;
+  if (swept_hit(a_M.v, b_M.v, touch_tool_, CullAxes{}, &hit)) {
+    // Most moves the braking guard refuses run well into the part: the
+    // loosest start tool meets the same triangle, so whichever tool the
+    // start takes, the move is refused, without a walk for the start.
+    const ToolCore deep_a = start_tools_.back().at(a_M.v), deep_b = start_tools_.back().at(b_M.v);
+    if (hit == nullptr || tool_closer_than(deep_b, hull_of(*hit), kContactEpsMm) ||
+        tool_closer_than(deep_a, swept_hull_of(*hit, b_M.v - a_M.v), kContactEpsMm))
+      return true;
     if (!surface_hit(a_M.v, touch_tool_)) return true;
     const ToolModel* loose = start_tool_at(a_M.v);
     if (loose == nullptr || swept_hit(a_M.v, b_M.v, *loose)) return true;

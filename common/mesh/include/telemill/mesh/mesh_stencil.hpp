@@ -90,8 +90,9 @@ class MeshStencil final : public Stencil {
   const ToolModel* start_tool_at(const Eigen::Vector3d& p) const noexcept;
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
-  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
-                 const CullAxes& axes = {}) const noexcept;
+  // `hit`, when given, gets the triangle met.
+  bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes = {},
+                 const Triangle** hit = nullptr) const noexcept;
   // The tools one search uses: `judge` decides what a move meets and checks
   // the results, `advance` measures the distances that stop a move.
   struct SearchTools {
