@@ -3,6 +3,8 @@
 
 #include <limits>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "draw.hpp"
 #include "telemill/core/profile.hpp"
@@ -205,11 +207,11 @@ TEST(TriangleBvh, EveryNodeSlabHoldsItsTriangles) {
   }
 }
 
-// The plane culls (node slabs, triangle planes, the search's contact
-// normals) change no answer: the same queries on the same parts with them
-// off give the same results, bit for bit, for every tool. Only the cost
-// differs.
-TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
+namespace {
+
+// The same queries on the same parts, with every option on and with the
+// options given, give the same results, bit for bit, for every tool.
+void expect_same_answers(const tmm::MeshStencilOptions& off) {
   std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
                                             tmm::testing::v_corner()};
   parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
@@ -219,8 +221,6 @@ TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
   int compared = 0, slid = 0;
   for (const auto& part : parts) {
     for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
-      tmm::MeshStencilOptions off;
-      off.plane_culls = false;
       const tmm::MeshStencil with(part.bodies, tool, -100.0, part.name);
       const tmm::MeshStencil without(part.bodies, tool, -100.0, part.name, off);
       for (int k = 0; k < 150; ++k) {
@@ -251,6 +251,67 @@ TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
   }
   EXPECT_GT(compared, 5000);
   EXPECT_GT(slid, 1000) << "too few searches met the parts";
+}
+
+}  // namespace
+
+// The plane culls (node slabs, triangle planes, the search's contact
+// normals) change no answer. Only the cost differs.
+TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
+  tmm::MeshStencilOptions off;
+  off.plane_culls = false;
+  expect_same_answers(off);
+}
+
+// Nor do the local sets: a query answered from the leaves one walk gathered
+// before meets what a walk of the whole index meets, only in another order,
+// and the first-contact search does not depend on the order (ties go to the
+// first triangle in the index, and the search narrows by the farthest an
+// advancement can end short of its contact).
+TEST(MeshStencil, LocalSetsChangeNoAnswer) {
+  tmm::MeshStencilOptions off;
+  off.local_sets = false;
+  expect_same_answers(off);
+}
+
+// The local sets are per thread: two threads asking the same questions of
+// one stencil at once get, bit for bit, what one thread alone gets (each
+// starts with no set, so each walks the same sets in the same order).
+TEST(MeshStencil, QueriesFromTwoThreadsAtOnceGetOneThreadsAnswers) {
+  const auto part = tmm::testing::v_corner();
+  const tmm::MeshStencil s(part.bodies, flat(), -100.0, part.name);
+  auto run = [&](std::vector<double>& out) {
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    std::normal_distribution<double> g(0.0, 1.0);
+    for (int k = 0; k < 400; ++k) {
+      const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
+      // On the surface above p, as close as collides() allows.
+      double lo = p.z() - 8.0, hi = p.z() + 8.0;
+      for (int it = 0; it < 40; ++it) {
+        const double z = 0.5 * (lo + hi);
+        (s.collides(MachinePoint(p.x(), p.y(), z)) ? lo : hi) = z;
+      }
+      const MachinePoint from(p.x(), p.y(), hi);
+      const MachinePoint to(Eigen::Vector3d(from.v + 0.05 * telemill::testing::draw3(g, rng)));
+      out.push_back(s.collides(from));
+      out.push_back(s.sweep_collides(from, to));
+      MachinePoint q(0.0, 0.0, 0.0);
+      out.push_back(static_cast<double>(s.nearest_free(from, to, q)));
+      for (int i = 0; i < 3; ++i) out.push_back(q.v[i]);
+    }
+  };
+  std::vector<double> alone, first, second;
+  std::thread(run, std::ref(alone)).join();
+  std::thread a(run, std::ref(first)), b(run, std::ref(second));
+  a.join();
+  b.join();
+  ASSERT_EQ(alone.size(), 2400u);
+  int searches_met = 0;
+  for (std::size_t i = 0; i < alone.size(); i += 6) searches_met += alone[i] == 0.0 && alone[i + 1] != 0.0;
+  EXPECT_GT(searches_met, 100) << "too few free starts met the part";
+  EXPECT_EQ(first, alone);
+  EXPECT_EQ(second, alone);
 }
 
 // A sweep judged free is free all along: every point of it passes

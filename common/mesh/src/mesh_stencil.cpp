@@ -1,6 +1,7 @@
 #include "telemill/mesh/mesh_stencil.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
@@ -19,6 +20,12 @@ constexpr double kLiftRefine = 0.25;
 // How loose a conservative-advancement step's distance may be, as a
 // fraction of how far it is above the stop.
 constexpr double kAdvanceSlack = 0.5;
+// The advancement ends once the tool is within this fraction of its stop
+// distance above it. Each step lands on the tangent's root, short of the
+// stop where the distance curves (on a cylinder's rim), so the stop itself
+// is only approached: a flat end mill's advancement took 8.4 GJK runs per
+// triangle on the 1M relief, 1 in 50 of them all 24; with this, 3.3.
+constexpr double kStopSlack = 0.25;
 
 // Squared distance between the core (without its margin) and a box. Both
 // are a 2-D set times a z-interval, so the distance splits into a horizontal
@@ -100,14 +107,11 @@ class PlaneCulls {
  public:
   // For the tool (core c) moving by d, and hits closer than threshold_mm.
   PlaneCulls(bool enabled, const CullAxes& axes, const ToolCore& c, const Eigen::Vector3d& d, double threshold_mm)
-      : enabled_(enabled),
-        core_(c),
-        d_(d),
-        gap_(threshold_mm + kPlaneGuardMm),
-        n_(axes.n),
-        count_(enabled ? axes.count : 0) {
+      : enabled_(enabled), core_(c), d_(d), gap_(threshold_mm + kPlaneGuardMm), count_(enabled ? axes.count : 0) {
+    // Only the axes in use: the rest of the array is never set.
     for (int i = 0; i < count_; ++i) {
       const auto k = static_cast<std::size_t>(i);
+      n_[k] = axes.n[k];
       limit_[k] = tool_extent_along(core_, n_[k], d_).lo - gap_;
     }
   }
@@ -304,6 +308,45 @@ Eigen::Vector3d project_onto_cone(const Eigen::Vector3d& target, const Eigen::Ve
   return best;
 }
 
+// The local set: the leaves near the tool, gathered by one walk and shared
+// by the queries that follow. One analysis step asks a dozen questions
+// (first contacts, swept checks, lifts) about moves a step long, and each
+// walked the index from its root, cold: a third of a step's time at 1M
+// triangles was cache misses. A set holds every leaf whose box comes within
+// radius_mm of the real tool standing at the set's centre. A query whose
+// moves keep within m of that centre, about triangles closer than t to a
+// tool no bigger than the real one (every tool the queries use is a shrunk
+// copy of it), can only meet triangles within m + t of the real tool at the
+// centre: when m + t <= radius_mm, the set holds all it can meet. The set
+// is per thread, so the const queries stay safe to call from several
+// threads, and of fixed size, so gathering it never allocates: a larger
+// neighbourhood walks the whole index, as before.
+constexpr int kLocalCapacity = 2048;
+struct LocalSet {
+  std::uint64_t owner{0};  // the stencil's id_, 0 for none
+  std::array<double, 3> centre{};
+  double radius_mm{-1.0};
+  int count{0};
+  // A walk over the set is running: a query made from inside it (none is,
+  // today) must not gather the set again under it.
+  bool busy{false};
+  std::array<std::uint32_t, kLocalCapacity> leaves{};
+};
+constinit thread_local LocalSet t_local{};
+std::atomic<std::uint64_t> g_next_stencil_id{1};
+
+// A set is gathered this far around the query that asks for it (at least
+// twice what that query needs), so that the next queries of the step, and
+// of the next steps, still fit. 1M-triangle relief, 1 kHz: 0.15 mm
+// gathers 150-170 leaves on average.
+constexpr double kLocalRadiusMm = 0.15;
+// Queries that need more walk the whole index: a braking guard's sweep runs
+// up to the stopping distance, half a millimetre or more at speed, and a set
+// that large costs more to gather than the walks it saves.
+constexpr double kLocalMaxNeedMm = 0.1;
+// GJK's answers are trusted to this, so a set keeps this much more.
+constexpr double kLocalSlackMm = 1e-6;
+
 }  // namespace
 
 ToolModel ToolModel::from(const ToolShape& t) {
@@ -365,10 +408,50 @@ MeshStencil::MeshStencil(std::vector<Triangle> triangles, const ToolModel& tool,
       start_tools_{tool.eroded(1e-6), tool.eroded(1e-5)},
       plane_z_mm_(plane_z_mm),
       description_(std::move(description)),
-      opt_(options) {
+      opt_(options),
+      id_(g_next_stencil_id.fetch_add(1, std::memory_order_relaxed)) {
   if (!std::isfinite(plane_z_mm)) throw std::invalid_argument("stencil: tooling plane z is not finite");
   if (!(opt_.skin_mm > 0.0) || opt_.max_iterations < 1 || opt_.max_iterations > 32)
     throw std::invalid_argument("stencil: bad options");
+}
+
+MeshStencil::NearLeaves MeshStencil::near_leaves(const Eigen::Vector3d& centre, double need_mm) const noexcept {
+  constexpr NearLeaves kWholeIndex{nullptr, -1};
+  LocalSet& set = t_local;
+  if (!opt_.local_sets || set.busy) return kWholeIndex;
+  need_mm += kLocalSlackMm;
+  const Eigen::Vector3d c(set.centre[0], set.centre[1], set.centre[2]);
+  if (set.owner == id_ && (centre - c).norm() + need_mm <= set.radius_mm) return {set.leaves.data(), set.count};
+  if (need_mm > kLocalMaxNeedMm) return kWholeIndex;
+  const double radius = std::max(kLocalRadiusMm, 2.0 * need_mm);
+  const ToolCore core = tool_.at(centre);
+  const double reach2 = (radius + core.margin) * (radius + core.margin);
+  const PlaneCulls planes(opt_.plane_culls, CullAxes{}, core, Eigen::Vector3d::Zero(), radius);
+  const int n = bvh_.collect_leaves(
+      [&](const BvhNode& nd, double& key) {
+        key = box_gap2(core, nd.lo, nd.hi);
+        return key >= reach2 || planes.node_far(nd);
+      },
+      set.leaves.data(), kLocalCapacity);
+  if (n < 0) {
+    set.owner = 0;
+    return kWholeIndex;
+  }
+  set.owner = id_;
+  set.centre = {centre.x(), centre.y(), centre.z()};
+  set.radius_mm = radius;
+  set.count = n;
+  return {set.leaves.data(), set.count};
+}
+
+template <typename Cull, typename Leaf>
+bool MeshStencil::walk(const Eigen::Vector3d& centre, double need_mm, Cull&& cull, Leaf&& leaf) const noexcept {
+  const NearLeaves near = near_leaves(centre, need_mm);
+  if (near.count < 0) return bvh_.visit_ordered(cull, leaf);
+  t_local.busy = true;
+  const bool stopped = bvh_.visit_leaves(near.leaves, near.count, cull, leaf);
+  t_local.busy = false;
+  return stopped;
 }
 
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
@@ -382,7 +465,8 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) c
     return !box_far(core, lo_of(t), hi_of(t), below) && !planes.triangle_far(t) &&
            tool_closer_than(core, hull_of(t), below);
   };
-  return bvh_.visit_ordered(
+  return walk(
+      p, below,
       [&](const BvhNode& nd, double& key) {
         key = box_gap2(core, nd.lo, nd.hi);
         return key >= reach2 || planes.node_far(nd);
@@ -414,7 +498,8 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
     if (met && hit) *hit = &t;
     return met;
   };
-  return bvh_.visit_ordered(
+  return walk(
+      0.5 * (a + b), 0.5 * dn + below,
       [&](const BvhNode& nd, double& key) {
         return swept_box_far(core, nd.lo, nd.hi, d, dn, below, &key) || planes.node_far(nd);
       },
@@ -561,12 +646,13 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   const ToolCore tool_a = tools.advance->at(a);
   const double dn = d.norm();
   const PlaneCulls planes(opt_.plane_culls, axes, touch_a, d, kContactEpsMm);
-  // Once a contact is known at lam_min, only what comes within `rest` of the
-  // tool before it can stop the move sooner (the stop is at most `rest`
-  // short of the touch), so the search narrows to the shorter move.
+  // Once a contact is known at lam_min, only what comes within `reach` of
+  // the tool before it can stop the move sooner (an advancement ends at most
+  // `reach` short of the touch), so the search narrows to the shorter move.
+  const double reach = (1.0 + kStopSlack) * rest;
   auto far = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
     if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
-    return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, rest);
+    return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, reach);
   };
   // Nearest boxes first: the contact found there narrows the search early.
   auto cull = [&](const BvhNode& nd, double& key) {
@@ -577,10 +663,10 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   auto leaf = [&](const Triangle& t) {
     if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t)) return false;
     // Met on this move, but no sooner than the contact already known
-    // when the move up to it keeps `rest` away: one swept test instead
+    // when the move up to it keeps `reach` away: one swept test instead
     // of the advancement below. Once a contact is known this shorter test
     // rejects most triangles, so it goes first.
-    if (lam_min < 1.0 && !tool_closer_than(tool_a, swept_hull_of(t, lam_min * d), rest)) return false;
+    if (lam_min < 1.0 && !tool_closer_than(tool_a, swept_hull_of(t, lam_min * d), reach)) return false;
     if (!tool_closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm)) return false;
     // Conservative advancement: the distance is convex along a straight
     // translation, so stepping by distance / approach-rate never passes
@@ -617,21 +703,24 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
         lam = 1.0;
         break;
       }
-      if (f <= stop) break;
+      if (f <= (1.0 + kStopSlack) * stop) break;
       lam += ((f_plane > stop ? f_plane : f) - stop) / rate;
       if (lam >= 1.0) {
         lam = 1.0;
         break;
       }
     }
-    if (lam < lam_min) {
+    // Triangles that share the edge or vertex met stop the move at the same
+    // fraction; the first in the index wins, so the answer does not depend
+    // on the order the walk met them in (the plane, met first, keeps a tie).
+    if (lam < lam_min || (lam == lam_min && hit != nullptr && &t < hit)) {
       lam_min = lam;
       normal = n;
       hit = &t;
     }
     return false;
   };
-  bvh_.visit_ordered(cull, leaf);
+  walk(0.5 * (a + b), 0.5 * dn + kContactEpsMm, cull, leaf);
   return lam_min;
 }
 

@@ -48,6 +48,11 @@ struct MeshStencilOptions {
   // boxes. They change no answer, only the cost; off only so that tests can
   // show that.
   bool plane_culls{true};
+  // Let the queries of one analysis step share one walk of the index: the
+  // leaves near the tool, kept per thread and reused while a query's moves
+  // stay inside them. It changes no answer, only the cost; off only so that
+  // tests can show that.
+  bool local_sets{true};
 };
 
 // Unit directions a query also culls along, beside the boxes: the contact
@@ -90,6 +95,17 @@ class MeshStencil final : public Stencil {
   const ToolModel* start_tool_at(const Eigen::Vector3d& p) const noexcept;
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
+  // The leaves that can hold a triangle within need_mm of the tool anywhere
+  // within need_mm of centre (this thread's local set, gathered again when
+  // the query leaves it), or null with count -1: walk the whole index.
+  struct NearLeaves {
+    const std::uint32_t* leaves;
+    int count;
+  };
+  NearLeaves near_leaves(const Eigen::Vector3d& centre, double need_mm) const noexcept;
+  // visit_ordered() over the near leaves, or over the whole index.
+  template <typename Cull, typename Leaf>
+  bool walk(const Eigen::Vector3d& centre, double need_mm, Cull&& cull, Leaf&& leaf) const noexcept;
   // `hit`, when given, gets the triangle met.
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes = {},
                  const Triangle** hit = nullptr) const noexcept;
@@ -118,6 +134,7 @@ class MeshStencil final : public Stencil {
   double plane_z_mm_;
   std::string description_;
   MeshStencilOptions opt_;
+  std::uint64_t id_;  // tells this stencil's local sets from another's, even at the same address
 };
 
 }  // namespace telemill::mesh

@@ -56,9 +56,7 @@ class TriangleBvh {
       const BvhNode& nd = nodes_[stack[static_cast<std::size_t>(--top)]];
       if (prune(nd.lo, nd.hi)) continue;
       if (nd.count > 0) {
-        for (std::uint32_t i = 0; i < nd.count; ++i) {
-          if (leaf(tris_[nd.first_or_right + i])) return true;
-        }
+        if (visit_leaf(nd, leaf)) return true;
       } else {
         const auto self = static_cast<std::uint32_t>(&nd - nodes_.data());
         stack[static_cast<std::size_t>(top++)] = nd.first_or_right;
@@ -74,6 +72,47 @@ class TriangleBvh {
   // meets its answer early and prunes the rest.
   template <typename Cull, typename Leaf>
   bool visit_ordered(Cull&& cull, Leaf&& leaf) const noexcept {
+    return walk_ordered(cull, [&](const BvhNode& nd) { return visit_leaf(nd, leaf); });
+  }
+
+  // The leaves the same walk reaches, nearest first, into out[0, capacity):
+  // how many, or -1 when there are more.
+  template <typename Cull>
+  int collect_leaves(Cull&& cull, std::uint32_t* out, int capacity) const noexcept {
+    int n = 0;
+    const bool overflow = walk_ordered(cull, [&](const BvhNode& nd) {
+      if (n == capacity) return true;
+      out[n++] = static_cast<std::uint32_t>(&nd - nodes_.data());
+      return false;
+    });
+    return overflow ? -1 : n;
+  }
+
+  // The walk of visit_ordered over leaves collected before: each leaf that
+  // cull keeps, in the order given.
+  template <typename Cull, typename Leaf>
+  bool visit_leaves(const std::uint32_t* leaves, int count, Cull&& cull, Leaf&& leaf) const noexcept {
+    for (int i = 0; i < count; ++i) {
+      const BvhNode& nd = nodes_[leaves[i]];
+      double key = 0.0;
+      if (!cull(nd, key) && visit_leaf(nd, leaf)) return true;
+    }
+    return false;
+  }
+
+ private:
+  template <typename Leaf>
+  bool visit_leaf(const BvhNode& nd, Leaf& leaf) const noexcept {
+    for (std::uint32_t i = 0; i < nd.count; ++i) {
+      if (leaf(tris_[nd.first_or_right + i])) return true;
+    }
+    return false;
+  }
+
+  // Nearest-first walk calling on_leaf(node) for each leaf kept; on_leaf
+  // returning true stops it, and so does the walk.
+  template <typename Cull, typename OnLeaf>
+  bool walk_ordered(Cull& cull, OnLeaf&& on_leaf) const noexcept {
     if (nodes_.empty()) return false;
     double key = 0.0;
     if (cull(nodes_[0], key)) return false;
@@ -84,9 +123,7 @@ class TriangleBvh {
       const std::uint32_t index = stack[static_cast<std::size_t>(--top)];
       const BvhNode& nd = nodes_[index];
       if (nd.count > 0) {
-        for (std::uint32_t i = 0; i < nd.count; ++i) {
-          if (leaf(tris_[nd.first_or_right + i])) return true;
-        }
+        if (on_leaf(nd)) return true;
         continue;
       }
       // Children are culled when their parent is opened, so with what the
@@ -108,7 +145,6 @@ class TriangleBvh {
     return false;
   }
 
- private:
   std::uint32_t build(std::uint32_t first, std::uint32_t count, std::vector<Eigen::Vector3d>& centroids, int depth);
   void set_slab(BvhNode& node, std::uint32_t first, std::uint32_t count) const;
 
