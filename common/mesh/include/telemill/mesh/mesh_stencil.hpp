@@ -95,9 +95,10 @@ class MeshStencil final : public Stencil {
   const ToolModel* start_tool_at(const Eigen::Vector3d& p) const noexcept;
   // A point inside the tool, off every surface the tool does not overlap.
   Eigen::Vector3d core_middle(const Eigen::Vector3d& tip) const noexcept;
-  // The leaves that can hold a triangle within need_mm of the tool anywhere
-  // within need_mm of centre (this thread's local set, gathered again when
-  // the query leaves it), or null with count -1: walk the whole index.
+  // The leaves holding every triangle a query can meet whose tool, grown by
+  // the query's threshold, keeps within need_mm of where it stands at
+  // centre: this thread's local set (gathered again when the query leaves
+  // it), or null with count -1, to walk the whole index.
   struct NearLeaves {
     const std::uint32_t* leaves;
     int count;
