@@ -154,6 +154,24 @@ class PlaneCulls {
   int count_;
 };
 
+// A walk's cull for a tool standing still, about what comes within
+// threshold_mm of it: a node goes when its box or its slab keeps that far,
+// and its key is the box's squared gap. No contact normals to cull along:
+// the node slabs, and for the leaves the triangles' own planes (`planes`).
+struct StaticCull {
+  StaticCull(bool plane_culls, const ToolCore& c, double threshold_mm)
+      : core(c),
+        reach2((threshold_mm + c.margin) * (threshold_mm + c.margin)),
+        planes(plane_culls, CullAxes{}, c, Eigen::Vector3d::Zero(), threshold_mm) {}
+  bool operator()(const BvhNode& nd, double& key) const {
+    key = box_gap2(core, nd.lo, nd.hi);
+    return key >= reach2 || planes.node_far(nd);
+  }
+  ToolCore core;
+  double reach2;
+  PlaneCulls planes;
+};
+
 // The contact normals a search keeps, as the axes its queries cull along.
 CullAxes axes_of(const std::array<Eigen::Vector3d, 3>& normals, int count) {
   CullAxes axes;
@@ -424,15 +442,8 @@ MeshStencil::NearLeaves MeshStencil::near_leaves(const Eigen::Vector3d& centre, 
   if (set.owner == id_ && (centre - c).norm() + need_mm <= set.radius_mm) return {set.leaves.data(), set.count};
   if (need_mm > kLocalMaxNeedMm) return kWholeIndex;
   const double radius = std::max(kLocalRadiusMm, 2.0 * need_mm);
-  const ToolCore core = tool_.at(centre);
-  const double reach2 = (radius + core.margin) * (radius + core.margin);
-  const PlaneCulls planes(opt_.plane_culls, CullAxes{}, core, Eigen::Vector3d::Zero(), radius);
-  const int n = bvh_.collect_leaves(
-      [&](const BvhNode& nd, double& key) {
-        key = box_gap2(core, nd.lo, nd.hi);
-        return key >= reach2 || planes.node_far(nd);
-      },
-      set.leaves.data(), kLocalCapacity);
+  const int n =
+      bvh_.collect_leaves(StaticCull(opt_.plane_culls, tool_.at(centre), radius), set.leaves.data(), kLocalCapacity);
   if (n < 0) {
     set.owner = 0;
     return kWholeIndex;
@@ -457,21 +468,12 @@ bool MeshStencil::walk(const Eigen::Vector3d& centre, double need_mm, Cull&& cul
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
-  const double reach2 = (below + core.margin) * (below + core.margin);
-  // No contact normals to cull along here: the node slabs and the triangles'
-  // own planes.
-  const PlaneCulls planes(opt_.plane_culls, CullAxes{}, core, Eigen::Vector3d::Zero(), below);
+  const StaticCull cull(opt_.plane_culls, core, below);
   auto leaf = [&](const Triangle& t) {
-    return !box_far(core, lo_of(t), hi_of(t), below) && !planes.triangle_far(t) &&
+    return !box_far(core, lo_of(t), hi_of(t), below) && !cull.planes.triangle_far(t) &&
            tool_closer_than(core, hull_of(t), below);
   };
-  return walk(
-      p, below,
-      [&](const BvhNode& nd, double& key) {
-        key = box_gap2(core, nd.lo, nd.hi);
-        return key >= reach2 || planes.node_far(nd);
-      },
-      leaf);
+  return walk(p, below, cull, leaf);
 }
 
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
