@@ -66,8 +66,9 @@ bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Ve
   const double g2 = box_gap2(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d));
   if (gap2) *gap2 = g2;
   if (g2 >= reach * reach) return true;
-  // Worth its cost only when the move is long against the box.
-  return d_norm > 2.0 * (hi - lo).norm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
+  // Worth its cost only when the move is long against the box (compared
+  // squared: this runs for every node and triangle a swept query meets).
+  return d_norm * d_norm > 4.0 * (hi - lo).squaredNorm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
 }
 
 // Cull tests by planes, beside the boxes. Along any unit direction n the

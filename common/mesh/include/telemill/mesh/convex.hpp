@@ -82,17 +82,38 @@ struct GjkResult {
 
 namespace detail {
 
-// Closest point to the origin of the simplex w[0..n), keeping only the
-// vertices of the face that contains it (the newest vertex, w[n-1], is always
-// in it). Subsets are tried by brute force over those containing the newest
-// vertex: cheap for n <= 4 and robust to degenerate simplices.
-inline bool closest_on_simplex(std::array<Eigen::Vector3d, 4>& w, std::array<Eigen::Vector3d, 4>& a,
-                               std::array<Eigen::Vector3d, 4>& b, int& n, Eigen::Vector3d& v,
-                               std::array<double, 4>& lambda) {
+// The face of a simplex w[0..n) nearest the origin: its vertices, in
+// ascending order, their weights and the nearest point. The solvers below
+// find it without touching the simplex, so GJK need not copy its simplex on
+// every iteration to fall back on when a new point brings no progress (a
+// flat end mill's boolean runs take some 7 iterations); keep_face() then
+// drops the other vertices in place (ascending indices never overwrite one
+// still to be read). n == 4 means the origin lies inside the tetrahedron.
+struct SimplexFace {
+  std::array<int, 4> idx{};
+  std::array<double, 4> lam{};
+  int n{0};
+  Eigen::Vector3d v{Eigen::Vector3d::Zero()};
+};
+
+inline void keep_face(const SimplexFace& f, std::array<Eigen::Vector3d, 4>& w, std::array<Eigen::Vector3d, 4>& a,
+                      std::array<Eigen::Vector3d, 4>& b, int& n, std::array<double, 4>& lambda) {
+  for (int j = 0; j < f.n; ++j) {
+    const auto k = static_cast<std::size_t>(j), i = static_cast<std::size_t>(f.idx[k]);
+    w[k] = w[i];
+    a[k] = a[i];
+    b[k] = b[i];
+    lambda[k] = f.lam[k];
+  }
+  n = f.n;
+}
+
+// Subsets are tried by brute force over those containing the newest vertex
+// (w[n-1], always in the face GJK needs): cheap for n <= 4 and robust to
+// degenerate simplices.
+inline bool nearest_face_by_subsets(const std::array<Eigen::Vector3d, 4>& w, int n, SimplexFace& out) {
   const int last = n - 1;
   double best = std::numeric_limits<double>::infinity();
-  int best_mask = 0;
-  std::array<double, 4> best_lambda{};
   for (int mask = 0; mask < (1 << last); ++mask) {
     std::array<int, 4> idx{};
     int k = 0;
@@ -150,147 +171,119 @@ inline bool closest_on_simplex(std::array<Eigen::Vector3d, 4>& w, std::array<Eig
     const double d2 = x.squaredNorm();
     if (d2 < best) {
       best = d2;
-      best_mask = mask | (1 << last);
-      int jj = 0;
-      best_lambda = {};
-      for (int i = 0; i < n; ++i) {
-        if (best_mask & (1 << i)) best_lambda[static_cast<std::size_t>(i)] = lam[static_cast<std::size_t>(jj++)];
-      }
-      v = x;
+      out.idx = idx;
+      out.lam = lam;
+      out.n = k;
+      out.v = x;
     }
   }
-  if (!std::isfinite(best)) return false;
-  int k = 0;
-  for (int i = 0; i < n; ++i) {
-    if (best_mask & (1 << i)) {
-      w[static_cast<std::size_t>(k)] = w[static_cast<std::size_t>(i)];
-      a[static_cast<std::size_t>(k)] = a[static_cast<std::size_t>(i)];
-      b[static_cast<std::size_t>(k)] = b[static_cast<std::size_t>(i)];
-      lambda[static_cast<std::size_t>(k)] = best_lambda[static_cast<std::size_t>(i)];
-      ++k;
-    }
-  }
-  n = k;
-  return true;
+  return std::isfinite(best);
 }
 
-// The same answer by Voronoi regions (closed-form region tests on the
+// The same face by Voronoi regions (closed-form region tests on the
 // segment, triangle and tetrahedron, as in Ericson's Real-Time Collision
 // Detection, ch. 5), several times cheaper than trying every subset. A
 // simplex too flat for the region tests to be trusted (a zero-area triangle,
-// a zero-volume tetrahedron) goes to the subset search above.
-inline bool closest_on_simplex_regions(std::array<Eigen::Vector3d, 4>& w, std::array<Eigen::Vector3d, 4>& a,
-                                       std::array<Eigen::Vector3d, 4>& b, int& n, Eigen::Vector3d& v,
-                                       std::array<double, 4>& lambda) {
+// a zero-volume tetrahedron) is refused: the caller then tries the subsets.
+inline bool nearest_face_by_regions(const std::array<Eigen::Vector3d, 4>& w, int n, SimplexFace& out) {
   using V = Eigen::Vector3d;
-  // Keeps the vertices with the given indices and weights, in that order.
-  auto keep = [&](std::initializer_list<int> idx, std::initializer_list<double> lam) {
-    std::array<V, 4> w2, a2, b2;
-    std::array<double, 4> l2{};
-    int k = 0;
-    auto li = lam.begin();
-    for (int i : idx) {
-      const auto u = static_cast<std::size_t>(i), uk = static_cast<std::size_t>(k);
-      w2[uk] = w[u];
-      a2[uk] = a[u];
-      b2[uk] = b[u];
-      l2[uk] = *li++;
-      ++k;
-    }
-    v = V::Zero();
-    for (int j = 0; j < k; ++j) {
-      const auto u = static_cast<std::size_t>(j);
-      w[u] = w2[u];
-      a[u] = a2[u];
-      b[u] = b2[u];
-      lambda[u] = l2[u];
-      v += l2[u] * w2[u];
-    }
-    n = k;
-    return true;
-  };
-  // Closest point of triangle (i, j, k) to the origin; false when degenerate.
-  // Writes the feature into out_idx / out_lam (count in out_n).
   struct Feature {
     std::array<int, 3> idx{};
     std::array<double, 3> lam{};
     int n{0};
+    V x{V::Zero()};
     double d2{0.0};
   };
-  auto triangle = [&](int ia, int ib, int ic, Feature& f) {
+  auto set = [&](Feature& f, std::initializer_list<int> idx, std::initializer_list<double> lam) {
+    f.n = 0;
+    f.x = V::Zero();
+    auto li = lam.begin();
+    for (int i : idx) {
+      f.idx[static_cast<std::size_t>(f.n)] = i;
+      f.lam[static_cast<std::size_t>(f.n)] = *li;
+      f.x += *li * w[static_cast<std::size_t>(i)];
+      ++li;
+      ++f.n;
+    }
+    f.d2 = f.x.squaredNorm();
+    return true;
+  };
+  // Closest point of triangle (ia, ib, ic), ascending, to the origin; false
+  // when degenerate. `cross` is (pb - pa) x (pc - pa), which the
+  // tetrahedron's face tests have already made.
+  auto triangle = [&](int ia, int ib, int ic, const V& cross, Feature& f) {
     const V& pa = w[static_cast<std::size_t>(ia)];
     const V& pb = w[static_cast<std::size_t>(ib)];
     const V& pc = w[static_cast<std::size_t>(ic)];
     const V ab = pb - pa, ac = pc - pa;
     const double scale2 = std::max(ab.squaredNorm(), ac.squaredNorm());
-    if (ab.cross(ac).squaredNorm() <= 1e-20 * scale2 * scale2) return false;
-    auto set = [&](std::initializer_list<int> idx, std::initializer_list<double> lam) {
-      f.n = 0;
-      auto li = lam.begin();
-      V x = V::Zero();
-      for (int i : idx) {
-        f.idx[static_cast<std::size_t>(f.n)] = i;
-        f.lam[static_cast<std::size_t>(f.n)] = *li;
-        x += *li * w[static_cast<std::size_t>(i)];
-        ++li;
-        ++f.n;
-      }
-      f.d2 = x.squaredNorm();
-      return true;
-    };
+    if (cross.squaredNorm() <= 1e-20 * scale2 * scale2) return false;
     const double d1 = -ab.dot(pa), d2 = -ac.dot(pa);
-    if (d1 <= 0.0 && d2 <= 0.0) return set({ia}, {1.0});
+    if (d1 <= 0.0 && d2 <= 0.0) return set(f, {ia}, {1.0});
     const double d3 = -ab.dot(pb), d4 = -ac.dot(pb);
-    if (d3 >= 0.0 && d4 <= d3) return set({ib}, {1.0});
+    if (d3 >= 0.0 && d4 <= d3) return set(f, {ib}, {1.0});
     const double vc = d1 * d4 - d3 * d2;
     if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
       const double t = d1 / (d1 - d3);
-      return set({ia, ib}, {1.0 - t, t});
+      return set(f, {ia, ib}, {1.0 - t, t});
     }
     const double d5 = -ab.dot(pc), d6 = -ac.dot(pc);
-    if (d6 >= 0.0 && d5 <= d6) return set({ic}, {1.0});
+    if (d6 >= 0.0 && d5 <= d6) return set(f, {ic}, {1.0});
     const double vb = d5 * d2 - d1 * d6;
     if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
       const double t = d2 / (d2 - d6);
-      return set({ia, ic}, {1.0 - t, t});
+      return set(f, {ia, ic}, {1.0 - t, t});
     }
     const double va = d3 * d6 - d5 * d4;
     if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
       const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-      return set({ib, ic}, {1.0 - t, t});
+      return set(f, {ib, ic}, {1.0 - t, t});
     }
     const double den = va + vb + vc;
     if (!(den > 0.0)) return false;
     const double lv = vb / den, lw = vc / den;
-    return set({ia, ib, ic}, {1.0 - lv - lw, lv, lw});
+    return set(f, {ia, ib, ic}, {1.0 - lv - lw, lv, lw});
   };
-  auto apply = [&](const Feature& f) {
-    if (f.n == 1) return keep({f.idx[0]}, {f.lam[0]});
-    if (f.n == 2) return keep({f.idx[0], f.idx[1]}, {f.lam[0], f.lam[1]});
-    return keep({f.idx[0], f.idx[1], f.idx[2]}, {f.lam[0], f.lam[1], f.lam[2]});
+  auto take = [&](const Feature& f) {
+    out.n = f.n;
+    for (std::size_t k = 0; k < 3; ++k) {
+      out.idx[k] = f.idx[k];
+      out.lam[k] = f.lam[k];
+    }
+    out.v = f.x;
+    return true;
   };
-  if (n == 1) return keep({0}, {1.0});
+  Feature f;
+  if (n == 1) {
+    set(f, {0}, {1.0});
+    return take(f);
+  }
   if (n == 2) {
     const V ab = w[1] - w[0];
     const double den = ab.squaredNorm();
     if (!(den > 1e-24 * std::max(w[0].squaredNorm(), w[1].squaredNorm()))) return false;
     const double t = -w[0].dot(ab) / den;
-    if (t <= 0.0) return keep({0}, {1.0});
-    if (t >= 1.0) return keep({1}, {1.0});
-    return keep({0, 1}, {1.0 - t, t});
+    if (t <= 0.0) {
+      set(f, {0}, {1.0});
+    } else if (t >= 1.0) {
+      set(f, {1}, {1.0});
+    } else {
+      set(f, {0, 1}, {1.0 - t, t});
+    }
+    return take(f);
   }
   if (n == 3) {
-    Feature f;
-    if (!triangle(0, 1, 2, f)) return false;
-    return apply(f);
+    if (!triangle(0, 1, 2, (w[1] - w[0]).cross(w[2] - w[0]), f)) return false;
+    return take(f);
   }
   // Tetrahedron: the origin is outside a face when it and the opposite
   // vertex lie on different sides of the face's plane.
   static constexpr std::array<std::array<int, 4>, 4> kFaces{{{0, 1, 2, 3}, {0, 1, 3, 2}, {0, 2, 3, 1}, {1, 2, 3, 0}}};
   const double vol = (w[1] - w[0]).cross(w[2] - w[0]).dot(w[3] - w[0]);
-  double scale = 0.0;
-  for (int i = 1; i < 4; ++i) scale = std::max(scale, (w[static_cast<std::size_t>(i)] - w[0]).norm());
-  if (!(std::abs(vol) > 1e-10 * scale * scale * scale)) return false;
+  double scale2 = 0.0;
+  for (int i = 1; i < 4; ++i) scale2 = std::max(scale2, (w[static_cast<std::size_t>(i)] - w[0]).squaredNorm());
+  // |vol| > 1e-10 scale^3, squared: no square roots on every GJK iteration.
+  if (!(vol * vol > 1e-20 * scale2 * scale2 * scale2)) return false;
   Feature best;
   best.d2 = std::numeric_limits<double>::infinity();
   bool outside_any = false;
@@ -301,16 +294,38 @@ inline bool closest_on_simplex_regions(std::array<Eigen::Vector3d, 4>& w, std::a
     const double s_opposite = (w[static_cast<std::size_t>(fc[3])] - p0).dot(nrm);
     if (s_origin * s_opposite >= 0.0) continue;
     outside_any = true;
-    Feature f;
-    if (!triangle(fc[0], fc[1], fc[2], f)) return false;
+    if (!triangle(fc[0], fc[1], fc[2], nrm, f)) return false;
     if (f.d2 < best.d2) best = f;
   }
   if (!outside_any) {
-    // The origin is inside: keep all four (the caller reads n == 4 as overlap).
-    v = V::Zero();
+    // The origin is inside: all four stay (GJK reads n == 4 as overlap).
+    out.n = 4;
+    out.v = V::Zero();
     return true;
   }
-  return apply(best);
+  return take(best);
+}
+
+// The nearest face found and kept in place: closest point v, weights in
+// lambda. Each returns false, changing nothing, where its solver does.
+inline bool closest_on_simplex(std::array<Eigen::Vector3d, 4>& w, std::array<Eigen::Vector3d, 4>& a,
+                               std::array<Eigen::Vector3d, 4>& b, int& n, Eigen::Vector3d& v,
+                               std::array<double, 4>& lambda) {
+  SimplexFace f;
+  if (!nearest_face_by_subsets(w, n, f)) return false;
+  keep_face(f, w, a, b, n, lambda);
+  v = f.v;
+  return true;
+}
+inline bool closest_on_simplex_regions(std::array<Eigen::Vector3d, 4>& w, std::array<Eigen::Vector3d, 4>& a,
+                                       std::array<Eigen::Vector3d, 4>& b, int& n, Eigen::Vector3d& v,
+                                       std::array<double, 4>& lambda) {
+  SimplexFace f;
+  if (!nearest_face_by_regions(w, n, f)) return false;
+  // Inside a tetrahedron the simplex stays whole, and its weights as they were.
+  if (f.n < 4) keep_face(f, w, a, b, n, lambda);
+  v = f.v;
+  return true;
 }
 
 }  // namespace detail
@@ -418,25 +433,22 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, const GjkStop
       if ((w[static_cast<std::size_t>(i)] - ww).squaredNorm() < 1e-28) dup = true;
     }
     if (dup || n == 4) break;
-    // Keep the current simplex: if the new one makes no progress, the
-    // closest points must come from the simplex that produced v.
-    const auto w0 = w, a0 = a, b0 = b;
-    const auto lambda0 = lambda;
-    const int n0 = n;
+    // The new point goes in at w[n]; the face the solvers find leaves the
+    // simplex as it was, so with no progress the closest points still come
+    // from the simplex that produced v.
     w[static_cast<std::size_t>(n)] = ww;
     a[static_cast<std::size_t>(n)] = sa;
     b[static_cast<std::size_t>(n)] = sb;
-    ++n;
-    Eigen::Vector3d nv;
-    bool ok = detail::closest_on_simplex_regions(w, a, b, n, nv, lambda);
-    if (!ok) ok = detail::closest_on_simplex(w, a, b, n, nv, lambda);
-    if (ok && n == 4) {
+    detail::SimplexFace face;
+    const bool ok = detail::nearest_face_by_regions(w, n + 1, face) || detail::nearest_face_by_subsets(w, n + 1, face);
+    if (ok && face.n == 4) {
       // The origin is inside the tetrahedron.
       r.distance = 0.0;
       r.lower = 0.0;
       if (warm) warm->n = 0;
       return GjkEnd::converged;
     }
+    const Eigen::Vector3d& nv = face.v;
     if (ok && nv.squaredNorm() >= vv) {
       // No progress from the new simplex, though the new point lies below
       // v's plane by more than the tolerance: on a cylinder's rim the
@@ -447,10 +459,10 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, const GjkStop
       // sets' difference) to the new point is well conditioned, and GJK goes
       // on from it.
       Eigen::Vector3d av = Eigen::Vector3d::Zero(), bv = Eigen::Vector3d::Zero();
-      for (int i = 0; i < n0; ++i) {
+      for (int i = 0; i < n; ++i) {
         const auto k = static_cast<std::size_t>(i);
-        av += lambda0[k] * a0[k];
-        bv += lambda0[k] * b0[k];
+        av += lambda[k] * a[k];
+        bv += lambda[k] * b[k];
       }
       const Eigen::Vector3d wv = av - bv, e = ww - wv;
       const double ee = e.squaredNorm();
@@ -470,15 +482,9 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, const GjkStop
         continue;
       }
     }
-    if (!ok || nv.squaredNorm() >= vv) {  // no progress: numerically converged
-      w = w0;
-      a = a0;
-      b = b0;
-      lambda = lambda0;
-      n = n0;
-      break;
-    }
-    v = nv;
+    if (!ok || nv.squaredNorm() >= vv) break;  // no progress: numerically converged
+    detail::keep_face(face, w, a, b, n, lambda);
+    v = face.v;
     r.lower = 0.0;  // the last gap was along the previous direction
   }
   r.distance = v.norm();
