@@ -268,6 +268,49 @@ TEST(Convex, DistanceBelowAgreesWithTheConvergedDistance) {
   EXPECT_TRUE(tmm::gjk_distance_below(core, h, 1e-12));
 }
 
+// A run started from a direction gives the cold run's answer, whatever the
+// direction: the exact separation, the one a run left for the core a little
+// away, or a random one; for thresholds around the distance, for segment and
+// cylinder cores, triangles and swept hulls, touching and piercing ones
+// included. Many of the near directions settle the question by their plane
+// alone (the run hands the seed back unchanged then), or the test would
+// not show that path.
+TEST(Convex, SeededDistanceBelowAgreesWithTheColdOne) {
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  int cases = 0, settled_by_seed = 0;
+  for (int i = 0; i < 20000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, i % 2 == 1);
+    tmm::PointHull h = random_triangle(rng, u);
+    if (i % 3 == 0) {
+      h.n = 6;
+      const Eigen::Vector3d move = 0.5 * telemill::testing::draw3(u, rng);
+      for (int k = 3; k < 6; ++k) h.p[static_cast<std::size_t>(k)] = h.p[static_cast<std::size_t>(k - 3)] - move;
+    }
+    const tmm::GjkResult exact = tmm::gjk_distance(core, h);
+    // The direction a run leaves for the core moved by up to 0.05 mm.
+    tmm::ToolCore moved = core;
+    moved.axis_xy += 0.05 * telemill::testing::draw2(u, rng) / 3.0;
+    Eigen::Vector3d left = Eigen::Vector3d::Zero();
+    tmm::gjk_distance_below(moved, h, 10.0, &left);
+    const double dist = exact.distance;
+    for (const double thr : {dist * (1.0 - 1e-3), dist - 1e-6, dist + 1e-6, dist * 0.5, dist * 2.0 + 1e-9, 1e-12}) {
+      if (!(thr > 0.0)) continue;
+      const bool cold = tmm::gjk_distance_below(core, h, thr);
+      for (const Eigen::Vector3d& seed :
+           {Eigen::Vector3d(exact.separation), left, Eigen::Vector3d(telemill::testing::draw3(u, rng))}) {
+        Eigen::Vector3d dir = seed;
+        ASSERT_EQ(tmm::gjk_distance_below(core, h, thr, &dir), cold)
+            << "case " << i << " distance " << dist << " threshold " << thr << " seed " << seed.transpose();
+        ++cases;
+        if (seed.squaredNorm() > 0.0 && dir == Eigen::Vector3d(seed.normalized())) ++settled_by_seed;
+      }
+    }
+  }
+  EXPECT_GT(cases, 300000);
+  EXPECT_GT(settled_by_seed, 50000);
+}
+
 // The distance from a cylinder core to a triangle, by nested ternary
 // searches over the triangle's barycentric coordinates: the distance from
 // a point to the core is convex, so each search converges, and nothing of

@@ -274,6 +274,16 @@ TEST(MeshStencil, LocalSetsChangeNoAnswer) {
   expect_same_answers(off);
 }
 
+// Nor do the warm directions: a boolean GJK test started from the last
+// direction found for its triangle is settled by that direction's plane
+// only where every run would give the same answer, and otherwise runs as
+// it would without one.
+TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
+  tmm::MeshStencilOptions off;
+  off.warm_directions = false;
+  expect_same_answers(off);
+}
+
 // The local sets are per thread: two threads asking the same questions of
 // one stencil at once get, bit for bit, what one thread alone gets (each
 // starts with no set, so each walks the same sets in the same order).

@@ -354,6 +354,25 @@ struct LocalSet {
 constinit thread_local LocalSet t_local{};
 std::atomic<std::uint64_t> g_next_stencil_id{1};
 
+// Each thread's last separation direction for the triangles it tested,
+// direct-mapped by triangle index (the index orders triangles by place, so
+// the triangles near the tool rarely share a slot). The same triangles come
+// back in every query of a step and of the next steps (the search's passes,
+// the swept checks, the lift), and a flat end mill's cold boolean run took
+// some 7 GJK iterations on its rim even where it proved a gap of 1e-3 mm.
+// A direction is only a start: a stale one, or one another stencil left,
+// costs a support pair and changes no answer. A new stencil (or another one
+// asked in between) opens a new generation instead of clearing the slots.
+constexpr std::uint32_t kDirectionSlots = 4096;
+struct DirectionCache {
+  std::uint64_t owner{0};
+  std::uint32_t generation{0};
+  std::array<std::uint32_t, kDirectionSlots> triangle{};
+  std::array<std::uint32_t, kDirectionSlots> written{};  // the generation that wrote the slot
+  std::array<std::array<float, 3>, kDirectionSlots> direction{};
+};
+constinit thread_local DirectionCache t_directions{};
+
 // A set is gathered this far around the query that asks for it (at least
 // twice what that query needs), so that the next queries of the step, and
 // of the next steps, still fit. 1M-triangle relief, 1 kHz: 0.15 mm
@@ -466,13 +485,40 @@ bool MeshStencil::walk(const Eigen::Vector3d& centre, double need_mm, Cull&& cul
   return stopped;
 }
 
+bool MeshStencil::closer_than(const ToolCore& c, const PointHull& h, double threshold_mm,
+                              const Triangle& t) const noexcept {
+  // A segment core (a ball end mill) settles a cold test in 1.3 GJK
+  // iterations on average: there the seed's plane cost more than it saved
+  // (the 1M relief's fixed 1 kHz steps 4-7% slower).
+  if (!opt_.warm_directions || c.a <= 0.0) return tool_closer_than(c, h, threshold_mm);
+  DirectionCache& cache = t_directions;
+  if (cache.owner != id_) {
+    cache.owner = id_;
+    ++cache.generation;
+  }
+  const auto index = static_cast<std::uint32_t>(&t - bvh_.triangles().data());
+  const std::size_t slot = index & (kDirectionSlots - 1);
+  Eigen::Vector3d dir = Eigen::Vector3d::Zero();
+  if (cache.written[slot] == cache.generation && cache.triangle[slot] == index) {
+    const auto& f = cache.direction[slot];
+    dir = Eigen::Vector3d(static_cast<double>(f[0]), static_cast<double>(f[1]), static_cast<double>(f[2]));
+  }
+  const bool below = gjk_distance_below(c, h, threshold_mm + c.margin, &dir);
+  if (dir.allFinite()) {
+    cache.triangle[slot] = index;
+    cache.written[slot] = cache.generation;
+    cache.direction[slot] = {static_cast<float>(dir.x()), static_cast<float>(dir.y()), static_cast<float>(dir.z())};
+  }
+  return below;
+}
+
 bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) const noexcept {
   const ToolCore core = tool.at(p);
   const double below = kContactEpsMm;
   const StaticCull cull(opt_.plane_culls, core, below);
   auto leaf = [&](const Triangle& t) {
     return !box_far(core, lo_of(t), hi_of(t), below) && !cull.planes.triangle_far(t) &&
-           tool_closer_than(core, hull_of(t), below);
+           closer_than(core, hull_of(t), below, t);
   };
   return walk(p, below, cull, leaf);
 }
@@ -494,10 +540,10 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
     const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
     if (swept_box_far(core, lo, hi, d, dn, below)) return false;
     const OwnPlane own(t);
-    const bool met = (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) &&
-                      tool_closer_than(end, hull_of(t), below)) ||
-                     (!planes.triangle_far(t, own) && tool_closer_than(core, swept_hull_of(t, d), below) &&
-                      !leaves_along_separation(core, t, d, below));
+    const bool met =
+        (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && closer_than(end, hull_of(t), below, t)) ||
+        (!planes.triangle_far(t, own) && closer_than(core, swept_hull_of(t, d), below, t) &&
+         !leaves_along_separation(core, t, d, below));
     if (met && hit) *hit = &t;
     return met;
   };
@@ -669,8 +715,8 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     // when the move up to it keeps `reach` away: one swept test instead
     // of the advancement below. Once a contact is known this shorter test
     // rejects most triangles, so it goes first.
-    if (lam_min < 1.0 && !tool_closer_than(tool_a, swept_hull_of(t, lam_min * d), reach)) return false;
-    if (!tool_closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm)) return false;
+    if (lam_min < 1.0 && !closer_than(tool_a, swept_hull_of(t, lam_min * d), reach, t)) return false;
+    if (!closer_than(touch_a, swept_hull_of(t, d), kContactEpsMm, t)) return false;
     // Conservative advancement: the distance is convex along a straight
     // translation, so stepping by distance / approach-rate never passes
     // the contact.
