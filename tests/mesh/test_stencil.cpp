@@ -284,9 +284,10 @@ TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
   expect_same_answers(off);
 }
 
-// The local sets are per thread: two threads asking the same questions of
-// one stencil at once get, bit for bit, what one thread alone gets (each
-// starts with no set, so each walks the same sets in the same order).
+// The local sets and the warm directions are per thread: two threads asking
+// the same questions of one stencil at once get, bit for bit, what one
+// thread alone gets (each starts with no set and no directions, so each
+// walks the same sets and starts from the same directions in the same order).
 TEST(MeshStencil, QueriesFromTwoThreadsAtOnceGetOneThreadsAnswers) {
   const auto part = tmm::testing::v_corner();
   const tmm::MeshStencil s(part.bodies, flat(), -100.0, part.name);

@@ -353,16 +353,11 @@ namespace detail {
 // floor, to the tolerance at it. A series of runs that only needs the exact
 // distance once it comes near a floor (conservative advancement) then pays
 // for exactness once.
-// How far a seed's plane must clear a threshold to settle it: some hundred
-// times the rounding of the gap between points some 100 mm from the origin.
-constexpr double kSeedMarginMm = 1e-12;
-
 struct GjkStop {
   double tol_mm{1e-9};
   double threshold_mm{0.0};
   double floor_mm{0.0};
   double slack{0.0};
-  Eigen::Vector3d seed{Eigen::Vector3d::Zero()};
 };
 
 inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, const GjkStop& stop, GjkResult& r,
@@ -373,22 +368,6 @@ inline GjkEnd gjk_run(const ToolCore& core, const PointHull& hull, const GjkStop
   int n = 1;
   Eigen::Vector3d v;
   const Eigen::Vector3d ref = core.reference();
-  if (threshold_mm > 0.0 && stop.seed.squaredNorm() > 0.0) {
-    // The seed's plane: the gap between the two sets along it is a lower
-    // bound on the distance. Where it clears the threshold (by far more
-    // than its rounding) the question is settled, and with the answer any
-    // run would give: a run's upper bound never falls below the distance.
-    // Otherwise the run starts as it would without a seed.
-    const Eigen::Vector3d u = stop.seed.normalized();
-    const double gap_seed = u.dot(core.support(-u) - hull.support(u));
-    if (gap_seed >= threshold_mm + kSeedMarginMm) {
-      r.distance = gap_seed;
-      r.lower = gap_seed;
-      r.separation = u;
-      if (warm) warm->n = 0;
-      return GjkEnd::not_below;
-    }
-  }
   bool warmed = false;
   if (warm && warm->n > 0 && warm->n < 4) {
     // The last run's simplex, its core points moved with the core. Its
@@ -552,24 +531,37 @@ inline GjkResult gjk_distance_near(const ToolCore& core, const PointHull& hull, 
   return r;
 }
 
+// How far a direction's plane must clear a threshold to settle it (below):
+// some hundred times the rounding of the gap between points some 100 mm from
+// the origin.
+constexpr double kSeedMarginMm = 1e-12;
+
 // Whether the distance between the core and the hull is below threshold_mm:
 // the same answer as comparing gjk_distance(core, hull, tol_mm).distance, but
 // settled by GJK's own bounds as soon as they allow.
 //
-// With `direction` given and not zero, the run starts from it instead of a
-// hull vertex: a separation direction (from the hull toward the core), such
-// as the last run on the same triangle left. Its plane is tried first, and
-// where the tool has hardly moved since, it settles the question at once.
-// `direction` gets the run's last direction back. Any direction gives the
-// same answer up to GJK's tolerance; a good one saves the iterations a
-// cylinder's rim costs (some 7 per run for a flat end mill, cold).
+// With `direction` given and not zero (a separation direction, from the
+// hull toward the core, such as the last run on the same triangle left),
+// its plane is tried first: the gap between the two sets along it is a
+// lower bound on the distance. Where it clears the threshold by far more
+// than its rounding, the question is settled with the answer any run would
+// give, since a run's upper bound never falls below the distance; where the
+// tool has hardly moved since, that saves the iterations a cylinder's rim
+// costs (some 7 per run for a flat end mill). Otherwise GJK runs as without
+// a direction, so the answer is the same bit for bit. `direction` gets the
+// direction that decided back.
 inline bool gjk_distance_below(const ToolCore& core, const PointHull& hull, double threshold_mm,
                                Eigen::Vector3d* direction = nullptr, double tol_mm = 1e-9) {
   if (!(threshold_mm > 0.0)) return false;
+  if (direction && direction->squaredNorm() > 0.0) {
+    const Eigen::Vector3d u = direction->normalized();
+    if (u.dot(core.support(-u) - hull.support(u)) >= threshold_mm + kSeedMarginMm) {
+      *direction = u;
+      return false;
+    }
+  }
   GjkResult r;
-  detail::GjkStop stop{tol_mm, threshold_mm};
-  if (direction) stop.seed = *direction;
-  const GjkEnd end = detail::gjk_run(core, hull, stop, r);
+  const GjkEnd end = detail::gjk_run(core, hull, detail::GjkStop{tol_mm, threshold_mm}, r);
   if (direction) *direction = r.separation;
   return end == GjkEnd::below || (end == GjkEnd::converged && r.distance < threshold_mm);
 }
