@@ -207,6 +207,29 @@ TEST(TriangleBvh, EveryNodeSlabHoldsItsTriangles) {
   }
 }
 
+// Each triangle's stored plane is its unit normal, with its vertices between
+// dmin and dmax, kept in the order the index reorders the triangles into;
+// a triangle of no area gets the plane that holds everything.
+TEST(TriangleBvh, EachTriangleKeepsItsOwnPlane) {
+  const tmm::TriangleBvh bvh(tmm::triangles_of(tmm::testing::wavy_block(40)));
+  ASSERT_FALSE(bvh.triangles().empty());
+  for (const tmm::Triangle& t : bvh.triangles()) {
+    const tmm::TrianglePlane& p = bvh.plane_of(t);
+    const Eigen::Vector3d n = (t.b - t.a).cross(t.c - t.a).normalized();
+    ASSERT_GT(p.n.dot(n), 1.0 - 1e-12);
+    for (const Eigen::Vector3d* v : {&t.a, &t.b, &t.c}) {
+      ASSERT_GE(p.n.dot(*v), p.dmin);
+      ASSERT_LE(p.n.dot(*v), p.dmax);
+    }
+    ASSERT_LT(p.dmax - p.dmin, 1e-12);
+  }
+  const Eigen::Vector3d q(1.0, 2.0, 3.0);
+  const tmm::TrianglePlane flat(tmm::Triangle{q, q, Eigen::Vector3d(2.0, 4.0, 6.0)});
+  EXPECT_EQ(flat.n, Eigen::Vector3d::Zero());
+  EXPECT_EQ(flat.dmin, 0.0);
+  EXPECT_EQ(flat.dmax, 0.0);
+}
+
 namespace {
 
 // The same queries on the same parts, with every option on and with the

@@ -31,7 +31,7 @@ constexpr double kStopSlack = 0.25;
 // are a 2-D set times a z-interval, so the distance splits into a horizontal
 // and a vertical part. It stays squared, without the square roots, because
 // every node of every traversal makes this test.
-double box_gap2(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+[[gnu::always_inline]] inline double box_gap2(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
   const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
   const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
@@ -59,8 +59,9 @@ double swept_box_lower_bound(const ToolCore& c, const Eigen::Vector3d& lo, const
 // Swept-box rejection: the box grown by the move, and, when the move is
 // long against the box, the stick bound as well. `gap2`, when given, gets
 // the grown box's squared gap (box_gap2), an ordering key for the walk.
-bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& d,
-                   double d_norm, double threshold, double* gap2 = nullptr) {
+[[gnu::always_inline]] inline bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo,
+                                                 const Eigen::Vector3d& hi, const Eigen::Vector3d& d, double d_norm,
+                                                 double threshold, double* gap2 = nullptr) {
   const double reach = threshold + c.margin;
   if (reach <= 0.0) return true;
   const double g2 = box_gap2(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d));
@@ -87,23 +88,6 @@ bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Ve
 // hulls, would still call a hit, so the answers stay GJK's.
 constexpr double kPlaneGuardMm = 1e-6;
 
-// A triangle's own plane: a slab of no thickness (up to rounding).
-struct OwnPlane {
-  explicit OwnPlane(const Triangle& t) {
-    const Eigen::Vector3d cross = (t.b - t.a).cross(t.c - t.a);
-    const double len = cross.norm();
-    valid = len > 0.0;
-    if (!valid) return;
-    n = cross / len;
-    const double da = n.dot(t.a), db = n.dot(t.b), dc = n.dot(t.c);
-    dmin = std::min({da, db, dc});
-    dmax = std::max({da, db, dc});
-  }
-  Eigen::Vector3d n;
-  double dmin{0.0}, dmax{0.0};
-  bool valid{false};
-};
-
 class PlaneCulls {
  public:
   // For the tool (core c) moving by d, and hits closer than threshold_mm.
@@ -126,10 +110,10 @@ class PlaneCulls {
     }
     return false;
   }
-  bool triangle_far(const Triangle& t) const { return enabled_ && (axes_far(t) || own_far(OwnPlane(t))); }
-  // The same with the triangle's own plane given, for a walk that makes
-  // two tests of each triangle.
-  bool triangle_far(const Triangle& t, const OwnPlane& own) const { return enabled_ && (axes_far(t) || own_far(own)); }
+  // A triangle, by the contact normals and by its own plane.
+  bool triangle_far(const Triangle& t, const TrianglePlane& own) const {
+    return enabled_ && (axes_far(t) || slab_far(own.n, own.dmin, own.dmax));
+  }
 
  private:
   bool axes_far(const Triangle& t) const {
@@ -139,7 +123,6 @@ class PlaneCulls {
     }
     return false;
   }
-  bool own_far(const OwnPlane& own) const { return own.valid && slab_far(own.n, own.dmin, own.dmax); }
   // The tool stays clear of the slab dmin <= n . p <= dmax, on either side.
   bool slab_far(const Eigen::Vector3d& n, double dmin, double dmax) const {
     const Extent e = tool_extent_along(core_, n, d_);
@@ -517,7 +500,7 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) c
   const double below = kContactEpsMm;
   const StaticCull cull(opt_.plane_culls, core, below);
   auto leaf = [&](const Triangle& t) {
-    return !box_far(core, lo_of(t), hi_of(t), below) && !cull.planes.triangle_far(t) &&
+    return !box_far(core, lo_of(t), hi_of(t), below) && !cull.planes.triangle_far(t, bvh_.plane_of(t)) &&
            closer_than(core, hull_of(t), below, t);
   };
   return walk(p, below, cull, leaf);
@@ -539,7 +522,7 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   auto leaf = [&](const Triangle& t) {
     const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
     if (swept_box_far(core, lo, hi, d, dn, below)) return false;
-    const OwnPlane own(t);
+    const TrianglePlane& own = bvh_.plane_of(t);
     const bool met =
         (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && closer_than(end, hull_of(t), below, t)) ||
         (!planes.triangle_far(t, own) && closer_than(core, swept_hull_of(t, d), below, t) &&
@@ -710,7 +693,7 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     return false;
   };
   auto leaf = [&](const Triangle& t) {
-    if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t)) return false;
+    if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t, bvh_.plane_of(t))) return false;
     // Met on this move, but no sooner than the contact already known
     // when the move up to it keeps `reach` away: one swept test instead
     // of the advancement below. Once a contact is known this shorter test

@@ -16,12 +16,24 @@ std::vector<Triangle> triangles_of(const TriangleMesh& m) {
   return out;
 }
 
+TrianglePlane::TrianglePlane(const Triangle& t) {
+  const Eigen::Vector3d cross = (t.b - t.a).cross(t.c - t.a);
+  const double len = cross.norm();
+  if (!(len > 0.0)) return;
+  n = cross / len;
+  const double da = n.dot(t.a), db = n.dot(t.b), dc = n.dot(t.c);
+  dmin = std::min({da, db, dc});
+  dmax = std::max({da, db, dc});
+}
+
 TriangleBvh::TriangleBvh(std::vector<Triangle> triangles) : tris_(std::move(triangles)) {
   if (tris_.empty()) return;
   std::vector<Eigen::Vector3d> centroids(tris_.size());
   for (std::size_t i = 0; i < tris_.size(); ++i) centroids[i] = (tris_[i].a + tris_[i].b + tris_[i].c) / 3.0;
   nodes_.reserve(2 * tris_.size() / kLeafSize + 2);
   build(0, static_cast<std::uint32_t>(tris_.size()), centroids, 0);
+  planes_.reserve(tris_.size());
+  for (const Triangle& t : tris_) planes_.emplace_back(t);
 }
 
 // The node's slab: the area-weighted mean normal of its triangles (outward,

@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -53,6 +54,21 @@ double rss_mib(const char* key = "VmRSS:") {
 
 struct Stats {
   double median_us, p99_us, max_us;
+};
+
+// A digest of every answer (FNV-1a over the bits of each position): two
+// builds that print the same digest gave the same answers, bit for bit,
+// so a change meant to make the analysis faster can show it changed none.
+struct Digest {
+  std::uint64_t h{1469598103934665603ull};
+  void add(const MachinePoint& p) {
+    for (int i = 0; i < 3; ++i) {
+      std::uint64_t bits = 0;
+      const double v = p.v[i];
+      std::memcpy(&bits, &v, sizeof bits);
+      for (int k = 0; k < 8; ++k) h = (h ^ ((bits >> (8 * k)) & 0xffu)) * 1099511628211ull;
+    }
+  }
 };
 
 Stats stats(std::vector<double> v) {
@@ -108,6 +124,7 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
     std::vector<MachinePoint> poses;
     int contacts = 0;
     int motionless = 0;
+    Digest wander_digest, fixed_digest;
     for (int k = 0; k < steps + 200; ++k) {
       if (k % 60 == 0) goal = base + Eigen::Vector3d(-20 + 40 * u(rng), -20 + 40 * u(rng), 2.0 + 5.0 * u(rng));
       const Eigen::Vector3d d = goal - haptic;
@@ -123,6 +140,7 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
       if (k >= 200) {  // warm-up
         step_us.push_back(us);
         poses.push_back(vt.p_M);
+        wander_digest.add(vt.p_M);
         contacts += vt.has(kCollision);
         motionless += vt.p_M.v == before && (haptic - before).norm() > 0.5;
       }
@@ -154,6 +172,7 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
         const auto s0 = Clock::now();
         const Status st_status = model.step(target, period_s, st);
         fixed_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
+        fixed_digest.add(st.p_M);
         if (st_status != Status::ok) {
           std::printf("  fixed step %d failed: %s\n", k, std::string(to_string(st_status)).c_str());
           break;
@@ -170,6 +189,9 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
         "contact, %d motionless with the hand away; stencil build %.2f s)\n",
         mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", s.median_us, s.p99_us, s.max_us,
         static_cast<int>(step_us.size()), contacts, motionless, build_s);
+    std::printf("%9zu triangles  %-4s  answers digest: wander %016llx  fixed %016llx\n", mesh.size(),
+                tool.kind == ToolKind::ball ? "ball" : "flat", static_cast<unsigned long long>(wander_digest.h),
+                static_cast<unsigned long long>(fixed_digest.h));
     if (with_fcl) {
       std::shared_ptr<fcl::CollisionGeometryd> shape;
       double lift = 0.0;

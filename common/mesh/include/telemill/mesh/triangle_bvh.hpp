@@ -18,6 +18,19 @@ struct Triangle {
   Eigen::Vector3d a, b, c;
 };
 
+// A triangle's own plane as a slab of no thickness (up to rounding):
+// dmin <= n . p <= dmax over its vertices, n its unit normal. Kept beside
+// the triangles because every query tests it for every triangle that passes
+// its box, and computing it there (a cross product, a square root and a
+// division) was a tenth of a ball end mill's analysis step. A degenerate
+// triangle has n = 0 and dmin = dmax = 0: a slab that holds everything.
+struct TrianglePlane {
+  Eigen::Vector3d n{Eigen::Vector3d::Zero()};
+  double dmin{0.0}, dmax{0.0};
+  explicit TrianglePlane(const Triangle& t);
+  TrianglePlane() = default;
+};
+
 struct BvhNode {
   Eigen::Vector3d lo, hi;
   // A slab that holds every triangle of the node, dmin <= n . p <= dmax, with
@@ -40,8 +53,15 @@ class TriangleBvh {
 
   const std::vector<Triangle>& triangles() const { return tris_; }
   const std::vector<BvhNode>& nodes() const { return nodes_; }
+  // The plane of a triangle of triangles().
+  const TrianglePlane& plane_of(const Triangle& t) const noexcept {
+    return planes_[static_cast<std::size_t>(&t - tris_.data())];
+  }
   bool empty() const { return tris_.empty(); }
-  std::size_t memory_bytes() const { return tris_.capacity() * sizeof(Triangle) + nodes_.capacity() * sizeof(BvhNode); }
+  std::size_t memory_bytes() const {
+    return tris_.capacity() * sizeof(Triangle) + planes_.capacity() * sizeof(TrianglePlane) +
+           nodes_.capacity() * sizeof(BvhNode);
+  }
 
   // Visits every leaf whose box `prune(lo, hi)` does not reject, calling
   // leaf(triangle) for its triangles; leaf returning true stops the walk.
@@ -149,6 +169,7 @@ class TriangleBvh {
   void set_slab(BvhNode& node, std::uint32_t first, std::uint32_t count) const;
 
   std::vector<Triangle> tris_;
+  std::vector<TrianglePlane> planes_;  // in the order of tris_
   std::vector<BvhNode> nodes_;
 };
 
