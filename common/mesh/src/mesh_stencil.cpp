@@ -694,14 +694,35 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
     return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, reach);
   };
+  // The plane culls of the shorter move, along the contact normals and the
+  // normal of the contact found: on a convex surface its tangent plane has
+  // the neighbourhood below it, beyond reach of the tool moved only up to
+  // the contact. A flat end mill's bottom, moved into the surface, sweeps
+  // through hundreds of facets of the 1M relief, and each was otherwise
+  // ruled out by a GJK test. Made again whenever a contact narrows the move.
+  PlaneCulls narrowed(false, axes, tool_a, d, reach);
+  double narrowed_lam = 1.0;
+  auto narrowed_culls = [&]() -> const PlaneCulls& {
+    if (narrowed_lam != lam_min) {
+      CullAxes with_contact = axes;
+      if (with_contact.count < static_cast<int>(with_contact.n.size()))
+        with_contact.n[static_cast<std::size_t>(with_contact.count++)] = normal;
+      narrowed = PlaneCulls(opt_.plane_culls, with_contact, tool_a, lam_min * d, reach);
+      narrowed_lam = lam_min;
+    }
+    return narrowed;
+  };
   // Nearest boxes first: the contact found there narrows the search early.
   auto cull = [&](const BvhNode& nd, double& key) {
     if (far(nd.lo, nd.hi) || planes.node_far(nd)) return true;
+    if (lam_min < 1.0 && narrowed_culls().node_far(nd)) return true;
     key = box_gap2(tool_a, nd.lo, nd.hi);
     return false;
   };
   auto leaf = [&](const Triangle& t) {
-    if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t, bvh_.plane_of(t))) return false;
+    const TrianglePlane& own = bvh_.plane_of(t);
+    if (far(lo_of(t), hi_of(t)) || planes.triangle_far(t, own)) return false;
+    if (lam_min < 1.0 && narrowed_culls().triangle_far(t, own)) return false;
     // Met on this move, but no sooner than the contact already known
     // when the move up to it keeps `reach` away: one swept test instead
     // of the advancement below. Once a contact is known this shorter test
