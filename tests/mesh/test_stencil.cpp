@@ -209,7 +209,7 @@ TEST(TriangleBvh, EveryNodeSlabHoldsItsTriangles) {
 
 // Each triangle's stored plane is its unit normal, with its vertices between
 // dmin and dmax, kept in the order the index reorders the triangles into;
-// a triangle of no area gets the plane that holds everything.
+// a triangle of no area gets the zero plane, which no plane cull rejects.
 TEST(TriangleBvh, EachTriangleKeepsItsOwnPlane) {
   const tmm::TriangleBvh bvh(tmm::triangles_of(tmm::testing::wavy_block(40)));
   ASSERT_FALSE(bvh.triangles().empty());
@@ -297,10 +297,10 @@ TEST(MeshStencil, LocalSetsChangeNoAnswer) {
   expect_same_answers(off);
 }
 
-// Nor do the warm directions: a boolean GJK test started from the last
-// direction found for its triangle is settled by that direction's plane
-// only where every run would give the same answer, and otherwise runs as
-// it would without one.
+// Nor do the warm directions: a boolean GJK test that first tries the plane
+// of the last direction found for its triangle is settled by it only where
+// every run would give the same answer, and otherwise runs as it would
+// without one.
 TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
   tmm::MeshStencilOptions off;
   off.warm_directions = false;
@@ -310,7 +310,7 @@ TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
 // The local sets and the warm directions are per thread: two threads asking
 // the same questions of one stencil at once get, bit for bit, what one
 // thread alone gets (each starts with no set and no directions, so each
-// walks the same sets and starts from the same directions in the same order).
+// walks the same sets and tries the same directions in the same order).
 TEST(MeshStencil, QueriesFromTwoThreadsAtOnceGetOneThreadsAnswers) {
   const auto part = tmm::testing::v_corner();
   const tmm::MeshStencil s(part.bodies, flat(), -100.0, part.name);

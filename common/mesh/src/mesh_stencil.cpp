@@ -351,8 +351,8 @@ std::atomic<std::uint64_t> g_next_stencil_id{1};
 // back in every query of a step and of the next steps (the search's passes,
 // the swept checks, the lift), and a flat end mill's cold boolean run took
 // some 7 GJK iterations on its rim even where it proved a gap of 1e-3 mm.
-// A direction is only a start: a stale one, or one another stencil left,
-// costs a support pair and changes no answer. A new stencil (or another one
+// A direction's plane is only tried first: a stale one, or one another
+// stencil left, costs a support pair and changes no answer. A new stencil (or another one
 // asked in between) opens a new generation instead of clearing the slots.
 constexpr std::uint32_t kDirectionSlots = 4096;
 struct DirectionCache {

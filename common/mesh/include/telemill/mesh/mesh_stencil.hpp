@@ -53,9 +53,9 @@ struct MeshStencilOptions {
   // stay inside them. It changes no answer, only the cost; off only so that
   // tests can show that.
   bool local_sets{true};
-  // Start each boolean GJK test on a triangle from the separation direction
-  // this thread's last test on it left: where the tool has hardly moved, its
-  // plane settles the test at once. For tools with a cylinder core (flat
+  // Try first, in each boolean GJK test on a triangle, the plane of the
+  // separation direction this thread's last test on it left: where the tool
+  // has hardly moved, that plane settles the test at once. For tools with a cylinder core (flat
   // end mill, bull-nose), whose cold runs circle the rim. It changes no
   // answer, only the cost (a direction's plane decides only where every run
   // would agree); off only so that tests can show that.
@@ -114,8 +114,8 @@ class MeshStencil final : public Stencil {
   // visit_ordered() over the near leaves, or over the whole index.
   template <typename Cull, typename Leaf>
   bool walk(const Eigen::Vector3d& centre, double need_mm, Cull&& cull, Leaf&& leaf) const noexcept;
-  // tool_closer_than() for triangle t of the index, started from this
-  // thread's last direction for t (MeshStencilOptions::warm_directions).
+  // tool_closer_than() for triangle t of the index, trying first the plane of
+  // this thread's last direction for t (MeshStencilOptions::warm_directions).
   bool closer_than(const ToolCore& c, const PointHull& h, double threshold_mm, const Triangle& t) const noexcept;
   // `hit`, when given, gets the triangle met.
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes = {},
