@@ -307,10 +307,20 @@ TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
   expect_same_answers(off);
 }
 
-// The local sets and the warm directions are per thread: two threads asking
-// the same questions of one stencil at once get, bit for bit, what one
-// thread alone gets (each starts with no set and no directions, so each
-// walks the same sets and tries the same directions in the same order).
+// Nor do the recent hits: a boolean swept query settled by a recent hit
+// takes only a triangle the tool meets by far more than GJK's error, which
+// its walk would reach and call met too.
+TEST(MeshStencil, RecentHitsChangeNoAnswer) {
+  tmm::MeshStencilOptions off;
+  off.recent_hits = false;
+  expect_same_answers(off);
+}
+
+// The local sets, the warm directions and the recent hits are per thread:
+// two threads asking the same questions of one stencil at once get, bit for
+// bit, what one thread alone gets (each starts with no set, no directions and
+// no hits, so each walks the same sets and tries the same directions and
+// triangles in the same order).
 TEST(MeshStencil, QueriesFromTwoThreadsAtOnceGetOneThreadsAnswers) {
   const auto part = tmm::testing::v_corner();
   const tmm::MeshStencil s(part.bodies, flat(), -100.0, part.name);

@@ -364,6 +364,48 @@ struct DirectionCache {
 };
 constinit thread_local DirectionCache t_directions{};
 
+// Each thread's last triangles a swept query met, latest first. The swept
+// queries of a step that meet something (the straight move into the part,
+// the chord that dips, a lift too small, the braking path) mostly meet the
+// same few facets, and a walk found them only after tens of leaves. A
+// boolean query tries them first, but takes only what the tool, shrunk by
+// kClearHitMm, still meets: a triangle the tool overlaps that deeply is one
+// every cull of the walk lets through (each is an exact lower bound on the
+// distance, and the plane culls' guard is that wide too) and every GJK test
+// of the walk calls met, so the walk would answer the same. A triangle GJK
+// calls met only within its own error (1e-7 mm on the flat hull of a move
+// tangent to a face) may be one whose box the walk's exact bounds rule out.
+constexpr int kRecentHits = 4;
+constexpr double kClearHitMm = 1e-6;
+struct RecentHits {
+  std::uint64_t owner{0};
+  int count{0};
+  std::array<std::uint32_t, kRecentHits> triangle{};
+};
+constinit thread_local RecentHits t_hits{};
+
+// This thread's recent hits, for the stencil `owner`.
+RecentHits& recent_hits(std::uint64_t owner) {
+  RecentHits& recent = t_hits;
+  if (recent.owner != owner) {
+    recent.owner = owner;
+    recent.count = 0;
+  }
+  return recent;
+}
+
+void remember_hit(RecentHits& recent, std::uint32_t triangle) {
+  int at = recent.count;
+  for (int i = 0; i < recent.count; ++i) {
+    if (recent.triangle[static_cast<std::size_t>(i)] == triangle) at = i;
+  }
+  // The latest first; the oldest falls out.
+  for (int i = std::min(at, kRecentHits - 1); i > 0; --i)
+    recent.triangle[static_cast<std::size_t>(i)] = recent.triangle[static_cast<std::size_t>(i - 1)];
+  recent.triangle[0] = triangle;
+  recent.count = std::min(recent.count + (at == recent.count ? 1 : 0), kRecentHits);
+}
+
 // A set is gathered this far around the query that asks for it (at least
 // twice what that query needs), so that the next queries of the step, and
 // of the next steps, still fit. 1M-triangle relief, 1 kHz: 0.15 mm
@@ -514,6 +556,23 @@ bool MeshStencil::surface_hit(const Eigen::Vector3d& p, const ToolModel& tool) c
   return walk(p, below, cull, leaf);
 }
 
+bool MeshStencil::recent_clear_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                   const ToolModel& tool) const noexcept {
+  const RecentHits& recent = recent_hits(id_);
+  if (!opt_.recent_hits || recent.count == 0) return false;
+  const ToolModel deep = tool.eroded(kClearHitMm);
+  const ToolCore deep_a = deep.at(a), deep_b = deep.at(b);
+  const Eigen::Vector3d d = b - a;
+  const double dn = d.norm();
+  for (int i = 0; i < recent.count; ++i) {
+    const Triangle& t = bvh_.triangles()[recent.triangle[static_cast<std::size_t>(i)]];
+    if (swept_box_far(deep_a, lo_of(t), hi_of(t), d, dn, kContactEpsMm)) continue;
+    if (closer_than(deep_b, hull_of(t), kContactEpsMm, t) || closer_than(deep_a, swept_hull_of(t, d), kContactEpsMm, t))
+      return true;
+  }
+  return false;
+}
+
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
                             const CullAxes& axes, const Triangle** hit) const noexcept {
   // The end is tested on its own too: a move tangent to a face makes the
@@ -531,19 +590,32 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
     const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
     if (swept_box_far(core, lo, hi, d, dn, below)) return false;
     const TrianglePlane& own = bvh_.plane_of(t);
+    // What the swept tool keeps clear of along a plane, the tool at the end
+    // does too: one plane test serves both.
+    if (planes.triangle_far(t, own)) return false;
     const bool met =
         (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && closer_than(end, hull_of(t), below, t)) ||
-        (!planes.triangle_far(t, own) && closer_than(core, swept_hull_of(t, d), below, t) &&
-         !leaves_along_separation(core, t, d, below));
+        (closer_than(core, swept_hull_of(t, d), below, t) && !leaves_along_separation(core, t, d, below));
     if (met && hit) *hit = &t;
     return met;
   };
-  return walk(
+  // Not where the caller asks which triangle was met (the braking guard's
+  // check, which goes on to test that triangle): the walk's first hit,
+  // and so the rest of that check, would then depend on what came before.
+  if (hit == nullptr && recent_clear_hit(a, b, tool)) return true;
+  const Triangle* met = nullptr;
+  const bool stopped = walk(
       0.5 * (a + b), 0.5 * dn + below,
       [&](const BvhNode& nd, double& key) {
         return swept_box_far(core, nd.lo, nd.hi, d, dn, below, &key) || planes.node_far(nd);
       },
-      leaf);
+      [&](const Triangle& t) {
+        if (!leaf(t)) return false;
+        met = &t;
+        return true;
+      });
+  if (met) remember_hit(recent_hits(id_), static_cast<std::uint32_t>(met - bvh_.triangles().data()));
+  return stopped;
 }
 
 bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
@@ -623,6 +695,10 @@ bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_
   if (!a_M.all_finite() || !b_M.all_finite()) return true;
   if (std::min(a_M.z(), b_M.z()) < plane_z_mm_ - kTouchMm) return true;
   if (bvh_.empty()) return false;
+  // A move that even the loosest start tool, shrunk once more, clearly
+  // meets on a recent hit is refused whichever way the checks below go:
+  // each of them would find a hit.
+  if (recent_clear_hit(a_M.v, b_M.v, start_tools_.back())) return true;
   // A start inside the touch margin (where a braking step can land: it lies
   // inside a sweep an earlier step verified, and GJK on that sweep's hull is
   // only good to about 1e-10 mm) is judged with the start tool nearest_free()
@@ -770,6 +846,9 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
         lam = 1.0;
         break;
       }
+      // An advancement only grows: past the contact known, this triangle
+      // cannot stop the move sooner.
+      if (lam > lam_min) return false;
     }
     // Triangles that share the edge or vertex met stop the move at the same
     // fraction; the first in the index wins, so the answer does not depend
@@ -782,6 +861,9 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     return false;
   };
   walk(0.5 * (a + b), 0.5 * dn + kContactEpsMm, cull, leaf);
+  // The contact is where the next queries (the check of the chord, the
+  // lift, the braking guard) are likely to meet the part.
+  if (hit) remember_hit(recent_hits(id_), static_cast<std::uint32_t>(hit - bvh_.triangles().data()));
   return lam_min;
 }
 

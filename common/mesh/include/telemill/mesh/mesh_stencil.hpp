@@ -60,6 +60,11 @@ struct MeshStencilOptions {
   // answer, only the cost (a direction's plane decides only where every run
   // would agree); off only so that tests can show that.
   bool warm_directions{true};
+  // Try first, in each boolean swept query, the triangles this thread's
+  // recent swept queries met: a move the tool clearly meets on one of them
+  // is settled without a walk. It changes no answer, only the cost; off
+  // only so that tests can show that.
+  bool recent_hits{true};
 };
 
 // Unit directions a query also culls along, beside the boxes: the contact
@@ -117,6 +122,10 @@ class MeshStencil final : public Stencil {
   // tool_closer_than() for triangle t of the index, trying first the plane of
   // this thread's last direction for t (MeshStencilOptions::warm_directions).
   bool closer_than(const ToolCore& c, const PointHull& h, double threshold_mm, const Triangle& t) const noexcept;
+  // Whether the tool, shrunk by a margin far above GJK's error, meets on the
+  // move one of the triangles this thread's recent swept queries met: then
+  // every exact test of the move meets something.
+  bool recent_clear_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool) const noexcept;
   // `hit`, when given, gets the triangle met.
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes = {},
                  const Triangle** hit = nullptr) const noexcept;
