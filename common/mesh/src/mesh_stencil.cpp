@@ -564,9 +564,15 @@ bool MeshStencil::recent_clear_hit(const Eigen::Vector3d& a, const Eigen::Vector
   const ToolCore deep_a = deep.at(a), deep_b = deep.at(b);
   const Eigen::Vector3d d = b - a;
   const double dn = d.norm();
+  // Most recent triangles a query tries past their box are not met (the
+  // tool slides along them a skin away, or has left them), and GJK is
+  // dearest on those, the tool being that near. Their own planes pass over
+  // many before GJK. Passing one over changes no answer: the walk decides.
+  const PlaneCulls planes(opt_.plane_culls, CullAxes{}, deep_a, d, kContactEpsMm);
   for (int i = 0; i < recent.count; ++i) {
     const Triangle& t = bvh_.triangles()[recent.triangle[static_cast<std::size_t>(i)]];
     if (swept_box_far(deep_a, lo_of(t), hi_of(t), d, dn, kContactEpsMm)) continue;
+    if (planes.triangle_far(t, bvh_.plane_of(t))) continue;
     if (closer_than(deep_b, hull_of(t), kContactEpsMm, t) || closer_than(deep_a, swept_hull_of(t, d), kContactEpsMm, t))
       return true;
   }
