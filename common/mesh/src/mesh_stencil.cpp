@@ -586,12 +586,18 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   // the static test is well conditioned, and the next step starts there.
   // One walk serves both: whatever the swept tool keeps clear of, the tool
   // at the end does too, so the swept culls hold for both tests.
+  // The recent hits are not tried where the caller asks which triangle was
+  // met (the braking guard's check, which goes on to test that triangle):
+  // the walk's first hit, and so the rest of that check, would then depend
+  // on what came before.
+  if (hit == nullptr && recent_clear_hit(a, b, tool)) return true;
   const ToolCore core = tool.at(a), end = tool.at(b);
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
   const double dn = d.norm();
   const PlaneCulls planes(opt_.plane_culls, axes, core, d, below);
   const PlaneCulls end_planes(opt_.plane_culls, axes, end, Eigen::Vector3d::Zero(), below);
+  const Triangle* met = nullptr;
   auto leaf = [&](const Triangle& t) {
     const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
     if (swept_box_far(core, lo, hi, d, dn, below)) return false;
@@ -599,28 +605,22 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
     // What the swept tool keeps clear of along a plane, the tool at the end
     // does too: one plane test serves both.
     if (planes.triangle_far(t, own)) return false;
-    const bool met =
+    const bool meets =
         (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && closer_than(end, hull_of(t), below, t)) ||
         (closer_than(core, swept_hull_of(t, d), below, t) && !leaves_along_separation(core, t, d, below));
-    if (met && hit) *hit = &t;
-    return met;
+    if (meets) met = &t;
+    return meets;
   };
-  // Not where the caller asks which triangle was met (the braking guard's
-  // check, which goes on to test that triangle): the walk's first hit,
-  // and so the rest of that check, would then depend on what came before.
-  if (hit == nullptr && recent_clear_hit(a, b, tool)) return true;
-  const Triangle* met = nullptr;
   const bool stopped = walk(
       0.5 * (a + b), 0.5 * dn + below,
       [&](const BvhNode& nd, double& key) {
         return swept_box_far(core, nd.lo, nd.hi, d, dn, below, &key) || planes.node_far(nd);
       },
-      [&](const Triangle& t) {
-        if (!leaf(t)) return false;
-        met = &t;
-        return true;
-      });
-  if (met) remember_hit(recent_hits(id_), static_cast<std::uint32_t>(met - bvh_.triangles().data()));
+      leaf);
+  if (met) {
+    remember_hit(recent_hits(id_), static_cast<std::uint32_t>(met - bvh_.triangles().data()));
+    if (hit) *hit = met;
+  }
   return stopped;
 }
 
