@@ -442,3 +442,145 @@ TEST(Convex, ToolExtentAlongBoundsTheSweptToolAndIsReached) {
     ASSERT_NEAR(e.hi, hi_reached, 1e-12) << "trial " << trial;
   }
 }
+
+namespace {
+
+// A unit vector: straight up or down, level, or oblique, in turn, so the
+// cylinder's bottom, side and rim each get their share.
+template <typename Rng>
+Eigen::Vector3d draw_normal(Rng& rng, int kind) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::Vector3d n = telemill::testing::draw3(g, rng);
+  if (kind == 0) n = Eigen::Vector3d(0.0, 0.0, n.z() < 0.0 ? -1.0 : 1.0);
+  if (kind == 1) n.z() = 0.0;
+  return n.normalized();
+}
+
+}  // namespace
+
+// Against hulls whose distance from the cylinder is known exactly: a big
+// triangle in a plane that keeps gap g from the cylinder, holding the foot
+// of the cylinder's nearest point, and its sweep by a move that does not
+// bring it nearer. A "no" for a threshold above g, or a "yes" for one below,
+// is wrong; "undecided" (left to GJK) is allowed only around the rims.
+TEST(Convex, CylinderWithinMatchesKnownGaps) {
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  int yes = 0, no = 0, undecided = 0, undecided_off_rim = 0;
+  for (int i = 0; i < 300000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, true);
+    core.a = 0.05 + core.a;
+    const int kind = i % 3;
+    const Eigen::Vector3d n = draw_normal(rng, kind);  // from the hull toward the core
+    const double g = std::pow(10.0, -10.0 + 10.0 * r01(rng));
+    const Eigen::Vector3d foot = core.support(-n) - g * n;
+    const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+    const double radius = 0.05 + 3.0 * r01(rng), turn = 6.3 * r01(rng);
+    tmm::PointHull h;
+    h.n = 3;
+    for (int k = 0; k < 3; ++k) {
+      const double ang = turn + 2.0 * M_PI * k / 3.0;
+      h.p[static_cast<std::size_t>(k)] = foot + radius * (std::cos(ang) * e1 + std::sin(ang) * e2);
+    }
+    if (i % 2 == 1) {
+      Eigen::Vector3d move = telemill::testing::draw3(u, rng);
+      if (i % 4 == 1) move -= move.dot(n) * n;  // along the plane
+      if (move.dot(n) < 0.0) move = -move;      // the copy, at p - move, lies beyond the plane
+      for (int k = 3; k < 6; ++k) h.p[static_cast<std::size_t>(k)] = h.p[static_cast<std::size_t>(k - 3)] - move;
+      h.n = 6;
+      h.prism = true;
+    }
+    for (const double t : {g * (1.0 + 1e-6) + 1e-12, g * (1.0 - 1e-6) - 1e-12}) {
+      if (!(t > 0.0)) continue;
+      const tmm::Verdict v = tmm::cylinder_within(core, h, t);
+      ASSERT_FALSE(v == tmm::Verdict::no && t > g) << "case " << i << " gap " << g << " threshold " << t;
+      ASSERT_FALSE(v == tmm::Verdict::yes && t < g) << "case " << i << " gap " << g << " threshold " << t;
+      yes += v == tmm::Verdict::yes;
+      no += v == tmm::Verdict::no;
+      undecided += v == tmm::Verdict::undecided;
+      undecided_off_rim += v == tmm::Verdict::undecided && kind != 2;
+    }
+  }
+  std::printf("cylinder_within on known gaps: %d yes, %d no, %d undecided (%d off the rims)\n", yes, no, undecided,
+              undecided_off_rim);
+  EXPECT_GT(yes, 150000);
+  EXPECT_GT(no, 150000);
+  EXPECT_EQ(undecided_off_rim, 0);
+}
+
+// Against GJK on random cores, triangles and sweeps, at thresholds near
+// their distance and far from it. GJK's distance is a distance between two
+// points of the sets, never below the true one: a "no" where it is below
+// the threshold is wrong. A "yes" is checked against it as far as its own
+// accuracy allows (some 1e-7 mm at worst on a rim, CylinderDistance-
+// ConvergesPastCrowdedRimPoints). The sweep's nine pairs give what all
+// fifteen give, moves along an edge included.
+TEST(Convex, CylinderWithinAgreesWithGjk) {
+  std::mt19937 rng(47);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  int yes = 0, no = 0, undecided = 0, yes_beyond_1e9 = 0, pairs_compared = 0, small_clear = 0,
+      small_clear_undecided = 0;
+  for (int i = 0; i < 200000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, true);
+    core.a = 0.01 + core.a;
+    tmm::PointHull h = random_triangle(rng, u);
+    if (i % 16 == 5 || i % 16 == 6) h.p[2] = Eigen::Vector3d(h.p[0].x(), h.p[0].y(), h.p[2].z());  // upright
+    if (i % 16 == 7 || i % 16 == 8) h.p[1].z() = h.p[2].z() = h.p[0].z() = core.z0;  // level with the bottom
+    if (i % 2 == 1) {
+      Eigen::Vector3d move = telemill::testing::draw3(u, rng);
+      if (i % 8 == 1) move = (0.3 + 2.0 * r01(rng)) * (h.p[1] - h.p[0]);  // along an edge
+      if (i % 8 == 3) move.z() = 0.0;
+      for (int k = 3; k < 6; ++k) h.p[static_cast<std::size_t>(k)] = h.p[static_cast<std::size_t>(k - 3)] - move;
+      h.n = 6;
+      h.prism = true;
+    }
+    const double dist = tmm::gjk_distance(core, h, 1e-12).distance;
+    for (const double t :
+         {dist * (1.0 - 1e-3), dist - 1e-6, dist + 1e-6, dist * (1.0 + 1e-3) + 1e-9, 1e-12, 1e-9, 3e-5, 0.5, 2.0}) {
+      if (!(t > 0.0)) continue;
+      const tmm::Verdict v = tmm::cylinder_within(core, h, t);
+      ASSERT_FALSE(v == tmm::Verdict::no && dist < t - 1e-12)
+          << "case " << i << " distance " << dist << " threshold " << t;
+      if (v == tmm::Verdict::yes) {
+        ASSERT_LT(dist, t + 1e-6) << "case " << i << " threshold " << t;
+        yes_beyond_1e9 += dist >= t + 1e-9;
+      }
+      yes += v == tmm::Verdict::yes;
+      no += v == tmm::Verdict::no;
+      undecided += v == tmm::Verdict::undecided;
+      // The stencil's thresholds are all below 1e-4 mm: there the rims'
+      // corners are that small, and only a hull within them is undecided.
+      if (t < 1e-4 && std::abs(dist - t) > 1e-4) {
+        ++small_clear;
+        small_clear_undecided += v == tmm::Verdict::undecided;
+      }
+      if (h.prism && std::abs(t - dist) > 1e-9 && v != tmm::Verdict::undecided) {
+        tmm::PointHull all = h;
+        all.prism = false;
+        const tmm::Verdict w = tmm::cylinder_within(core, all, t);
+        if (w != tmm::Verdict::undecided) {
+          ASSERT_EQ(v, w) << "case " << i << " distance " << dist << " threshold " << t;
+          ++pairs_compared;
+        }
+      }
+    }
+  }
+  std::printf(
+      "cylinder_within against GJK: %d yes (%d more than 1e-9 mm past the threshold by GJK), %d no, %d undecided "
+      "(%d of %d at a threshold below 1e-4 mm, 1e-4 mm or more from the distance)\n",
+      yes, yes_beyond_1e9, no, undecided, small_clear_undecided, small_clear);
+  EXPECT_GT(yes, 400000);
+  EXPECT_GT(no, 600000);
+  EXPECT_GT(small_clear, 400000);
+  EXPECT_EQ(small_clear_undecided, 0);
+  EXPECT_LT(yes_beyond_1e9, yes / 1000);
+  EXPECT_GT(pairs_compared, 250000);
+  // What it leaves to GJK: a core with a margin, a non-positive threshold.
+  tmm::ToolCore ball_core{{0.0, 0.0}, 0.0, 1.0, 0.0, 0.5};
+  tmm::PointHull h = random_triangle(rng, u);
+  EXPECT_EQ(tmm::cylinder_within(ball_core, h, 1e-12), tmm::Verdict::undecided);
+  ball_core.a = 0.5;
+  EXPECT_EQ(tmm::cylinder_within(ball_core, h, 1e-12), tmm::Verdict::undecided);
+  ball_core.margin = 0.0;
+  EXPECT_EQ(tmm::cylinder_within(ball_core, h, 0.0), tmm::Verdict::undecided);
+}

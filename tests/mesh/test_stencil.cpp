@@ -404,3 +404,15 @@ TEST(MeshStencil, ASweepJudgedFreeIsFreeAllAlongIt) {
   EXPECT_GT(touching, 1000);
   EXPECT_GT(free_sweeps, 1500);
 }
+
+// A flat end mill's tests decided in the plane (cylinder_within) instead of
+// by GJK. The two may part only where a test's distance lies within GJK's
+// error of its threshold (1e-9 mm, or some 1e-7 on a rim or a flat swept
+// hull), where the plane's answer is the exact one; none of these queries
+// comes that near, and the answers agree bit for bit. The tests of
+// cylinder_within itself are in test_convex.cpp.
+TEST(MeshStencil, ExactCylindersChangeNoAnswerOnTheseQueries) {
+  tmm::MeshStencilOptions off;
+  off.exact_cylinders = false;
+  expect_same_answers(off);
+}

@@ -198,6 +198,7 @@ PointHull swept_hull_of(const Triangle& t, const Eigen::Vector3d& d) {
   h.p[4] = t.b - d;
   h.p[5] = t.c - d;
   h.n = 6;
+  h.prism = true;
   return h;
 }
 
@@ -205,8 +206,14 @@ double tool_distance(const ToolCore& c, const PointHull& h) {
   return gjk_distance(c, h).distance - c.margin;
 }
 
-// tool_distance(c, h) < threshold, settled as early as GJK's bounds allow.
-bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm) {
+// tool_distance(c, h) < threshold. A flat end mill's tests at contact are
+// decided in the plane (cylinder_within), the rest by GJK, settled as early
+// as its bounds allow.
+bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm, bool exact_cylinders) {
+  if (exact_cylinders) {
+    const Verdict v = cylinder_within(c, h, threshold_mm + c.margin);
+    if (v != Verdict::undecided) return v == Verdict::yes;
+  }
   return gjk_distance_below(c, h, threshold_mm + c.margin);
 }
 
@@ -523,7 +530,10 @@ bool MeshStencil::closer_than(const ToolCore& c, const PointHull& h, double thre
   // A segment core (a ball end mill) settles a cold test in 1.3 GJK
   // iterations on average: there the seed's plane cost more than it saved
   // (the 1M relief's fixed 1 kHz steps 4-7% slower).
-  if (!opt_.warm_directions || c.a <= 0.0) return tool_closer_than(c, h, threshold_mm);
+  // A cylinder with no margin (a flat end mill) is decided in the plane,
+  // which costs less than trying a direction first.
+  if (!opt_.warm_directions || c.a <= 0.0 || (opt_.exact_cylinders && c.margin == 0.0))
+    return tool_closer_than(c, h, threshold_mm, opt_.exact_cylinders);
   DirectionCache& cache = t_directions;
   if (cache.owner != id_) {
     cache.owner = id_;
@@ -717,8 +727,8 @@ bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_
     // loosest start tool meets the same triangle, so whichever tool the
     // start takes, the move is refused, without a walk for the start.
     const ToolCore deep_a = start_tools_.back().at(a_M.v), deep_b = start_tools_.back().at(b_M.v);
-    if (hit == nullptr || tool_closer_than(deep_b, hull_of(*hit), kContactEpsMm) ||
-        tool_closer_than(deep_a, swept_hull_of(*hit, b_M.v - a_M.v), kContactEpsMm))
+    if (hit == nullptr || tool_closer_than(deep_b, hull_of(*hit), kContactEpsMm, opt_.exact_cylinders) ||
+        tool_closer_than(deep_a, swept_hull_of(*hit, b_M.v - a_M.v), kContactEpsMm, opt_.exact_cylinders))
       return true;
     if (!surface_hit(a_M.v, touch_tool_)) return true;
     const ToolModel* loose = start_tool_at(a_M.v);
@@ -925,7 +935,8 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // surface turned under the move, which sizes the lift below.
   Eigen::Vector3d first_normal = Eigen::Vector3d::Zero();
   auto still_touching = [&](const Eigen::Vector3d& at, const Triangle* owner) {
-    return owner ? tool_closer_than(tool_.at(at), hull_of(*owner), active_mm) : at.z() - plane_z_mm_ <= active_mm;
+    return owner ? tool_closer_than(tool_.at(at), hull_of(*owner), active_mm, opt_.exact_cylinders)
+                 : at.z() - plane_z_mm_ <= active_mm;
   };
   for (int it = 0; it < opt_.max_iterations; ++it) {
     if ((goal - x).squaredNorm() < 1e-24) break;

@@ -47,6 +47,10 @@ struct ToolCore {
 struct PointHull {
   std::array<Eigen::Vector3d, 6> p;
   int n{0};
+  // p[3..5] are p[0..2] shifted by one vector (a triangle's sweep): every
+  // edge of the hull then lies along one of nine of the fifteen pairs (the
+  // two triangles' edges and the three shifts), or a run of them in line.
+  bool prism{false};
 
   Eigen::Vector3d support(const Eigen::Vector3d& d) const {
     int best = 0;
@@ -529,6 +533,145 @@ inline GjkResult gjk_distance_near(const ToolCore& core, const PointHull& hull, 
   GjkResult r;
   detail::gjk_run(core, hull, detail::GjkStop{tol_mm, 0.0, floor_mm, slack}, r, &warm);
   return r;
+}
+
+// The outcome of a test that may decline to decide.
+enum class Verdict { no, yes, undecided };
+
+namespace detail {
+
+// How near the hull of the 2-D points s[0..m) comes to the origin, against
+// two radii r_in <= r_out: 0 beyond r_out, 1 within r_out but beyond r_in,
+// 2 within r_in, -1 undecided. GJK in the plane, where the hull is a
+// polygon and the origin a point, so it ends after a few exact steps (there
+// is no curved rim to circle); undecided only where rounding stalls it.
+inline int hull2_near(const std::array<Eigen::Vector2d, 36>& s, int m, double r_in, double r_out) {
+  using V2 = Eigen::Vector2d;
+  const double in2 = r_in * r_in, out2 = r_out * r_out;
+  std::array<V2, 2> w{s[0]};
+  int n = 1;
+  V2 v = s[0];
+  auto cross = [](const V2& p, const V2& q) { return p.x() * q.y() - p.y() * q.x(); };
+  // The point of segment p q nearest the origin, at p + t (q - p).
+  auto on_segment = [](const V2& p, const V2& q, double& t) {
+    const V2 e = q - p;
+    const double ee = e.squaredNorm();
+    t = ee > 0.0 ? std::clamp(-p.dot(e) / ee, 0.0, 1.0) : 0.0;
+    return V2(p + t * e);
+  };
+  for (int iter = 0; iter < 32; ++iter) {
+    // |v| is the distance to a point of the hull: an upper bound.
+    const double vv = v.squaredNorm();
+    if (vv <= in2) return 2;
+    int k = 0;
+    double vw = v.dot(s[0]);
+    for (int i = 1; i < m; ++i) {
+      const double dot = v.dot(s[static_cast<std::size_t>(i)]);
+      if (dot < vw) {
+        vw = dot;
+        k = i;
+      }
+    }
+    // The whole hull lies beyond the line normal to v through the support
+    // point, vw / |v| from the origin: a lower bound.
+    if (vw > 0.0 && vw * vw > out2 * vv) return 0;
+    if (vv <= out2 && vw > 0.0 && vw * vw > in2 * vv) return 1;
+    // No point of the hull is nearer along v than v's own: |v| is the
+    // distance, to rounding.
+    if (vv - vw <= 1e-14 * vv) return vv <= out2 ? 1 : 0;
+    const V2 p = s[static_cast<std::size_t>(k)];
+    if (n == 1) {
+      double t = 0.0;
+      v = on_segment(w[0], p, t);
+      if (t >= 1.0) {
+        w[0] = p;
+      } else if (t > 0.0) {
+        w[1] = p;
+        n = 2;
+      }
+      continue;
+    }
+    // The triangle w0 w1 p holds the origin: the distance is 0.
+    const double area = cross(w[1] - w[0], p - w[0]);
+    if (area != 0.0 && cross(w[1] - w[0], -w[0]) * area >= 0.0 && cross(p - w[1], -w[1]) * area >= 0.0 &&
+        cross(w[0] - p, -p) * area >= 0.0)
+      return 2;
+    // Otherwise the nearest point is on an edge through the new point (the
+    // old edge's is v, which the new point improves on).
+    double t0 = 0.0, t1 = 0.0;
+    const V2 q0 = on_segment(w[0], p, t0), q1 = on_segment(w[1], p, t1);
+    const bool first = q0.squaredNorm() <= q1.squaredNorm();
+    const V2 q = first ? q0 : q1;
+    const double t = first ? t0 : t1;
+    if (!(q.squaredNorm() < vv)) return -1;
+    v = q;
+    if (t >= 1.0) {
+      w[0] = p;
+      n = 1;
+    } else {
+      w[0] = first ? w[0] : w[1];
+      w[1] = p;
+      n = t > 0.0 ? 2 : 1;
+    }
+  }
+  return -1;
+}
+
+// The hull h cut to the heights lo .. hi, seen from above, relative to the
+// point xy: the hull of its points inside the heights and of the points
+// where the segments between them cross the two levels (every edge of a
+// hull joins two of its points). Returns the number of points.
+inline int cut_to_heights(const PointHull& h, double lo, double hi, const Eigen::Vector2d& xy,
+                          std::array<Eigen::Vector2d, 36>& s) {
+  int m = 0;
+  for (int i = 0; i < h.n; ++i) {
+    const Eigen::Vector3d& p = h.p[static_cast<std::size_t>(i)];
+    if (p.z() >= lo && p.z() <= hi) s[static_cast<std::size_t>(m++)] = p.head<2>() - xy;
+  }
+  auto cross_levels = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q) {
+    for (const double level : {lo, hi}) {
+      if ((p.z() < level && q.z() > level) || (p.z() > level && q.z() < level))
+        s[static_cast<std::size_t>(m++)] = (p + (level - p.z()) / (q.z() - p.z()) * (q - p)).head<2>() - xy;
+    }
+  };
+  if (h.prism && h.n == 6) {
+    static constexpr std::array<std::array<int, 2>, 9> kEdges{
+        {{0, 1}, {1, 2}, {0, 2}, {3, 4}, {4, 5}, {3, 5}, {0, 3}, {1, 4}, {2, 5}}};
+    for (const auto& e : kEdges) cross_levels(h.p[static_cast<std::size_t>(e[0])], h.p[static_cast<std::size_t>(e[1])]);
+    return m;
+  }
+  for (int i = 0; i < h.n; ++i) {
+    for (int j = i + 1; j < h.n; ++j) cross_levels(h.p[static_cast<std::size_t>(i)], h.p[static_cast<std::size_t>(j)]);
+  }
+  return m;
+}
+
+}  // namespace detail
+
+// Whether a cylinder core with no margin (a flat end mill) comes within
+// threshold_mm of the hull, decided without GJK in space, where a run
+// circles the cylinder's rim (some 8 iterations a test at contact, each
+// dearer than this whole test). The points within t of the cylinder lie
+// inside the cylinder grown by t in radius and in height, and hold both
+// the one grown in radius only and the one grown in height only: the three
+// differ only around the rims. A cylinder is a disc times a range of
+// heights, so whether the hull meets each of them is a question in the
+// plane, about the hull cut to those heights: polygonal, answered in a few
+// exact steps. Undecided for a core with a margin, or for a hull that comes
+// that near only around the rims (GJK decides those).
+inline Verdict cylinder_within(const ToolCore& c, const PointHull& h, double threshold_mm) {
+  if (c.margin != 0.0 || !(c.a > 0.0) || !(threshold_mm > 0.0)) return Verdict::undecided;
+  std::array<Eigen::Vector2d, 36> s;
+  const double t = threshold_mm;
+  int m = detail::cut_to_heights(h, c.z0 - t, c.z1 + t, c.axis_xy, s);
+  if (m == 0) return Verdict::no;  // the hull passes wholly above or below
+  const int tall = detail::hull2_near(s, m, c.a, c.a + t);
+  if (tall == 0) return Verdict::no;
+  if (tall == 2) return Verdict::yes;
+  if (tall < 0) return Verdict::undecided;
+  m = detail::cut_to_heights(h, c.z0, c.z1, c.axis_xy, s);
+  if (m > 0 && detail::hull2_near(s, m, c.a + t, c.a + t) == 2) return Verdict::yes;
+  return Verdict::undecided;
 }
 
 // How far a direction's plane must clear a threshold to settle it (below):

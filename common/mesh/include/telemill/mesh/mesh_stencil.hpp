@@ -65,6 +65,12 @@ struct MeshStencilOptions {
   // is settled without a walk. It changes no answer, only the cost; off
   // only so that tests can show that.
   bool recent_hits{true};
+  // Decide a flat end mill's boolean tests in the plane (cylinder_within),
+  // where GJK circles the cylinder's rim. The plane's answer is exact, and
+  // GJK's is good to 1e-9 mm (some 1e-7 on a rim, or on the flat hull of a
+  // move tangent to a face), so the two part only where a distance lies that
+  // near a threshold; off only so that tests can compare the two.
+  bool exact_cylinders{true};
 };
 
 // Unit directions a query also culls along, beside the boxes: the contact
