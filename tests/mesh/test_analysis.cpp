@@ -367,6 +367,45 @@ TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
   }
 }
 
+// A flat end mill resting on a face a rounding inside the touch margin,
+// where the search judges its moves with the touch tool, moves once the hand
+// draws it away. Its judge's tests are exact (cylinder_within), and the
+// start cleared the judge by 7e-12 and 5e-12 mm on the top faces of the thin
+// wall (seed 121) and the V-groove (seed 214): a slide along the face on
+// GJK's contact normal, off by 1e-9 rad, sank 3.5e-10 mm into it and was
+// refused, and the tool stood still for 96 and 213 steps. On the thin
+// wall's side, the search's advancement by GJK's distance, good to 1e-9 mm,
+// carried a start 1.1e-10 mm off the judge 4e-10 mm past it (seed 743, 70
+// steps). States recorded from the survey below.
+TEST(Liveness, AFlatEndMillARoundingFromItsJudgeLeaves) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d base = table_base(prof);
+  const auto parts = hard_parts(base);
+  struct Recorded {
+    int part;
+    Eigen::Vector3d p_M, hand_M;
+  };
+  for (const Recorded& r :
+       {Recorded{0, {44.710028623981152, 39.090139392697978, 9.9999999000071469}, {45.758920, 39.672461, 9.078481}},
+        Recorded{2,
+                 {49.026629894642461, 33.991893784023695, 11.999999900004852},
+                 {54.994625871058538, 34.982508333001022, 11.91869818552421}},
+        Recorded{0, {45.32846265835812, 35.800000099889644, 9.8890230037723299}, {44.085735, 36.577886, 14.193835}}}) {
+    const auto& part = parts[static_cast<std::size_t>(r.part)];
+    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, kThreeTools[1], base.z(), part.name);
+    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+    VirtualTool vt;
+    vt.p_M = MachinePoint(r.p_M);
+    ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << part.name;
+    ASSERT_TRUE(could_approach(*mesh, r.p_M, r.hand_M)) << part.name;
+    const MachinePoint before = vt.p_M;
+    ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
+    EXPECT_GT(distance(vt.p_M, before), 1e-4) << part.name << " from " << r.p_M.transpose() << ": the tool stayed put";
+    EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << part.name;
+    EXPECT_FALSE(mesh->sweep_collides(before, vt.p_M)) << part.name;
+  }
+}
+
 // A flat end mill that a braking step left inside the touch margin (a
 // braking step lands inside a sweep an earlier step verified, and GJK on that
 // sweep's hull is only good to about 1e-10 mm) moves again once the hand

@@ -26,6 +26,8 @@ constexpr double kAdvanceSlack = 0.5;
 // is only approached: a flat end mill's advancement took 8.4 GJK runs per
 // triangle on the 1M relief, 1 in 50 of them all 24; with this, 3.3.
 constexpr double kStopSlack = 0.25;
+// The advancement's GJK runs are exact to this near the stop.
+constexpr double kAdvanceTolMm = 1e-9;
 
 // Squared distance between the core (without its margin) and a box. Both
 // are a 2-D set times a z-interval, so the distance splits into a horizontal
@@ -255,19 +257,40 @@ bool leaves_along_separation(const ToolCore& c, const Triangle& t, const Eigen::
 // than 1e-7 mm takes the direction from a copy shrunk by 1e-5 mm, where the
 // gap is defined and the direction good to 1e-4 rad; only a deeper overlap
 // falls back to the face normal.
-Eigen::Vector3d contact_normal(const ToolCore& c, const PointHull& h, const GjkResult& g, const Triangle& t) {
+//
+// For a core with no margin (a flat end mill), whose tests are decided
+// exactly in the plane (cylinder_within), a direction within 1e-6 rad of
+// one that its contacts have exactly is taken as that one: the face's own
+// normal (the tool on the face), straight up or down (its bottom or top on
+// an edge or a corner), or level (its side on one). Near such a contact it
+// is the right one (elsewhere it bounds the cone of valid ones), and GJK's
+// direction is off by up to some 1e-9 rad: a slide along a level face by
+// 0.4 mm sank 3.5e-10 mm, into a judge that the start, resting a rounding
+// away from it, cleared by 7e-12, and the exact judge (as sweep_collides()
+// would) refused every move from there. The other tools' tests are GJK's,
+// with its error.
+Eigen::Vector3d contact_normal(const ToolCore& c, const PointHull& h, const GjkResult& g, const Triangle& t,
+                               const TrianglePlane& plane, bool snap) {
   constexpr double kTrustMm = 1e-7;
   constexpr double kShrinkMm = 1e-5;
-  if (g.distance >= kTrustMm && g.separation.norm() > 1e-12) return g.separation.normalized();
+  constexpr double kSnapCos = 1.0 - 5e-13;  // cos(1e-6 rad)
+  constexpr double kSnapSin = 1e-6;
+  const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
+  const Eigen::Vector3d fn = plane.n.dot(centre - t.a) < 0.0 ? Eigen::Vector3d(-plane.n) : plane.n;
+  auto snapped = [&](const Eigen::Vector3d& u) -> Eigen::Vector3d {
+    if (!snap) return u;
+    if (u.dot(fn) >= kSnapCos) return fn;
+    if (std::abs(u.z()) >= kSnapCos) return Eigen::Vector3d(0.0, 0.0, u.z() > 0.0 ? 1.0 : -1.0);
+    if (std::abs(u.z()) <= kSnapSin) return Eigen::Vector3d(u.x(), u.y(), 0.0).normalized();
+    return u;
+  };
+  if (g.distance >= kTrustMm && g.separation.norm() > 1e-12) return snapped(g.separation.normalized());
   ToolCore shrunk = c;
   shrunk.a = std::max(0.0, c.a - kShrinkMm);
   shrunk.z0 += kShrinkMm;
   shrunk.z1 -= kShrinkMm;
   const GjkResult gs = gjk_distance(shrunk, h);
-  if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return gs.separation.normalized();
-  Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
-  const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
-  if (fn.dot(centre - t.a) < 0.0) fn = -fn;
+  if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return snapped(gs.separation.normalized());
   return fn;
 }
 
@@ -840,11 +863,11 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       // can be far below the distance) the step is the distance's, as for a
       // converged run.
       const double floor_mm = c.margin + (k == 0 ? rest : stop);
-      const GjkResult g = gjk_distance_near(c, h, simplex, floor_mm, kAdvanceSlack);
+      const GjkResult g = gjk_distance_near(c, h, simplex, floor_mm, kAdvanceSlack, kAdvanceTolMm);
       const double f = g.distance - c.margin;
       const double f_plane = g.lower - c.margin;
       if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
-      n = contact_normal(c, h, g, t);
+      n = contact_normal(c, h, g, t, bvh_.plane_of(t), c.margin == 0.0);
       // The distance is convex along the move: once it is not
       // decreasing it never will, so this triangle is never met.
       // A move projected onto a contact plane keeps a rounding-level
@@ -857,7 +880,12 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
         break;
       }
       if (f <= (1.0 + kStopSlack) * stop) break;
-      lam += ((f_plane > stop ? f_plane : f) - stop) / rate;
+      // Near the stop the run is exact to its tolerance, and the distance
+      // is at least f less that: a step by f itself could carry a start
+      // that close to the surface up to 1e-9 mm past it.
+      const double ahead = (f_plane > stop ? f_plane : f - kAdvanceTolMm) - stop;
+      if (!(ahead > 0.0)) break;
+      lam += ahead / rate;
       if (lam >= 1.0) {
         lam = 1.0;
         break;
