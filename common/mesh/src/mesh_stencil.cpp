@@ -208,15 +208,19 @@ double tool_distance(const ToolCore& c, const PointHull& h) {
   return gjk_distance(c, h).distance - c.margin;
 }
 
-// tool_distance(c, h) < threshold. A flat end mill's tests at contact are
-// decided in the plane (cylinder_within), the rest by GJK, settled as early
-// as its bounds allow.
+// tool_distance(c, h) < threshold, settled as early as GJK's bounds allow.
+bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm) {
+  return gjk_distance_below(c, h, threshold_mm + c.margin);
+}
+
+// The same, with a flat end mill's tests decided in the plane
+// (cylinder_within) where `exact_cylinders` asks for it.
 bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm, bool exact_cylinders) {
   if (exact_cylinders) {
     const Verdict v = cylinder_within(c, h, threshold_mm + c.margin);
     if (v != Verdict::undecided) return v == Verdict::yes;
   }
-  return gjk_distance_below(c, h, threshold_mm + c.margin);
+  return tool_closer_than(c, h, threshold_mm);
 }
 
 // A second opinion on a swept hit, from the start alone. GJK on the hull of
@@ -257,41 +261,43 @@ bool leaves_along_separation(const ToolCore& c, const Triangle& t, const Eigen::
 // than 1e-7 mm takes the direction from a copy shrunk by 1e-5 mm, where the
 // gap is defined and the direction good to 1e-4 rad; only a deeper overlap
 // falls back to the face normal.
-//
-// For a core with no margin (a flat end mill), whose tests are decided
-// exactly in the plane (cylinder_within), a direction within 1e-6 rad of
-// one that its contacts have exactly is taken as that one: the face's own
-// normal (the tool on the face), straight up or down (its bottom or top on
-// an edge or a corner), or level (its side on one). Near such a contact it
-// is the right one (elsewhere it bounds the cone of valid ones), and GJK's
-// direction is off by up to some 1e-9 rad: a slide along a level face by
-// 0.4 mm sank 3.5e-10 mm, into a judge that the start, resting a rounding
-// away from it, cleared by 7e-12, and the exact judge (as sweep_collides()
-// would) refused every move from there. The other tools' tests are GJK's,
-// with its error.
-Eigen::Vector3d contact_normal(const ToolCore& c, const PointHull& h, const GjkResult& g, const Triangle& t,
-                               const TrianglePlane& plane, bool snap) {
+Eigen::Vector3d contact_normal(const ToolCore& c, const PointHull& h, const GjkResult& g, const Triangle& t) {
   constexpr double kTrustMm = 1e-7;
   constexpr double kShrinkMm = 1e-5;
-  constexpr double kSnapCos = 1.0 - 5e-13;  // cos(1e-6 rad)
-  constexpr double kSnapSin = 1e-6;
-  const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
-  const Eigen::Vector3d fn = plane.n.dot(centre - t.a) < 0.0 ? Eigen::Vector3d(-plane.n) : plane.n;
-  auto snapped = [&](const Eigen::Vector3d& u) -> Eigen::Vector3d {
-    if (!snap) return u;
-    if (u.dot(fn) >= kSnapCos) return fn;
-    if (std::abs(u.z()) >= kSnapCos) return Eigen::Vector3d(0.0, 0.0, u.z() > 0.0 ? 1.0 : -1.0);
-    if (std::abs(u.z()) <= kSnapSin) return Eigen::Vector3d(u.x(), u.y(), 0.0).normalized();
-    return u;
-  };
-  if (g.distance >= kTrustMm && g.separation.norm() > 1e-12) return snapped(g.separation.normalized());
+  if (g.distance >= kTrustMm && g.separation.norm() > 1e-12) return g.separation.normalized();
   ToolCore shrunk = c;
   shrunk.a = std::max(0.0, c.a - kShrinkMm);
   shrunk.z0 += kShrinkMm;
   shrunk.z1 -= kShrinkMm;
   const GjkResult gs = gjk_distance(shrunk, h);
-  if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return snapped(gs.separation.normalized());
+  if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return gs.separation.normalized();
+  Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
+  const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
+  if (fn.dot(centre - t.a) < 0.0) fn = -fn;
   return fn;
+}
+
+// For a core with no margin (a flat end mill), whose tests are decided
+// exactly in the plane (cylinder_within): a contact normal within 1e-6 rad
+// of one that its contacts have exactly, taken as that one. Those are the
+// face's own normal (the tool on the face), straight up or down (its bottom
+// or top on an edge or a corner), and level (its side on one). Near such a
+// contact it is the right one (elsewhere it bounds the cone of valid ones),
+// and GJK's direction is off by up to some 1e-9 rad: a slide along a level
+// face by 0.4 mm sank 3.5e-10 mm, into a judge that the start, resting a
+// rounding away from it, cleared by 7e-12, and the exact judge (as
+// sweep_collides() would) refused every move from there. The other tools'
+// tests are GJK's, with its error.
+Eigen::Vector3d snapped_normal(const Eigen::Vector3d& n, const ToolCore& c, const Triangle& t,
+                               const TrianglePlane& plane) {
+  constexpr double kSnapCos = 1.0 - 5e-13;  // cos(1e-6 rad)
+  constexpr double kSnapSin = 1e-6;
+  const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
+  const Eigen::Vector3d fn = plane.n.dot(centre - t.a) < 0.0 ? Eigen::Vector3d(-plane.n) : plane.n;
+  if (n.dot(fn) >= kSnapCos) return fn;
+  if (std::abs(n.z()) >= kSnapCos) return Eigen::Vector3d(0.0, 0.0, n.z() > 0.0 ? 1.0 : -1.0);
+  if (std::abs(n.z()) <= kSnapSin) return Eigen::Vector3d(n.x(), n.y(), 0.0).normalized();
+  return n;
 }
 
 // Smallest-norm correction of target onto {y : n_i . (y - x) >= 0}: tries
@@ -553,9 +559,10 @@ bool MeshStencil::closer_than(const ToolCore& c, const PointHull& h, double thre
   // A segment core (a ball end mill) settles a cold test in 1.3 GJK
   // iterations on average: there the seed's plane cost more than it saved
   // (the 1M relief's fixed 1 kHz steps 4-7% slower).
+  if (c.a <= 0.0) return tool_closer_than(c, h, threshold_mm);
   // A cylinder with no margin (a flat end mill) is decided in the plane,
   // which costs less than trying a direction first.
-  if (!opt_.warm_directions || c.a <= 0.0 || (opt_.exact_cylinders && c.margin == 0.0))
+  if (!opt_.warm_directions || (opt_.exact_cylinders && c.margin == 0.0))
     return tool_closer_than(c, h, threshold_mm, opt_.exact_cylinders);
   DirectionCache& cache = t_directions;
   if (cache.owner != id_) {
@@ -867,7 +874,8 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       const double f = g.distance - c.margin;
       const double f_plane = g.lower - c.margin;
       if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
-      n = contact_normal(c, h, g, t, bvh_.plane_of(t), c.margin == 0.0);
+      n = contact_normal(c, h, g, t);
+      if (c.margin == 0.0) n = snapped_normal(n, c, t, bvh_.plane_of(t));
       // The distance is convex along the move: once it is not
       // decreasing it never will, so this triangle is never met.
       // A move projected onto a contact plane keeps a rounding-level
