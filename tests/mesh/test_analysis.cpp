@@ -333,38 +333,49 @@ TEST(Liveness, TheToolKeepsFollowingTheHandOverACurvedPart) {
   }
 }
 
+namespace {
+
+// A state a survey run stood still in: the tool at rest at p_M, the hand at
+// hand_M, on one of the hard parts.
+struct RecordedStall {
+  int part;
+  Eigen::Vector3d p_M, hand_M;
+};
+
+// From the recorded state, one analysis step with `tool` moves the tool
+// nearer the hand along a free sweep, where a free short move would.
+void expect_leaves(const ToolShape& tool, const RecordedStall& r) {
+  const MachineProfile prof = machine_profile_by_name("hobby-router");
+  const Eigen::Vector3d base = table_base(prof);
+  const auto part = hard_parts(base)[static_cast<std::size_t>(r.part)];
+  const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), part.name);
+  const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+  VirtualTool vt;
+  vt.p_M = MachinePoint(r.p_M);
+  ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << part.name;
+  ASSERT_TRUE(could_approach(*mesh, r.p_M, r.hand_M)) << part.name;
+  const MachinePoint before = vt.p_M;
+  ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
+  EXPECT_GT(distance(vt.p_M, before), 1e-4) << part.name << " from " << r.p_M.transpose() << ": the tool stayed put";
+  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << part.name;
+  EXPECT_FALSE(mesh->sweep_collides(before, vt.p_M)) << part.name;
+}
+
+}  // namespace
+
 // A bull-nose tool that touches a face within rounding and is drawn away
 // from it moves. GJK on the hull of the move put the swept tool 1e-10 mm
 // inside the face it leaves, so every move was refused and the tool stood
 // still for 98 and 99 steps (states recorded from the survey below: the thin
 // wall, seed 121, and the deep pocket, seed 200).
 TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
-  const MachineProfile prof = machine_profile_by_name("hobby-router");
-  const Eigen::Vector3d base = table_base(prof);
-  const auto parts = hard_parts(base);
-  struct Recorded {
-    int part;
-    Eigen::Vector3d p_M, hand_M;
-  };
-  for (const Recorded& r : {Recorded{0,
-                                     {44.696691268562141, 39.199999899732084, 8.8711440243527591},
-                                     {44.797024848460666, 39.419165913608055, 9.1814299115914739}},
-                            Recorded{1,
-                                     {49.499999900000496, 38.000000100000136, 13.544742735540181},
-                                     {47.709743995382553, 40.482969781072946, 9.2879143239809796}}}) {
-    const auto& part = parts[static_cast<std::size_t>(r.part)];
-    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, kThreeTools[2], base.z(), part.name);
-    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
-    VirtualTool vt;
-    vt.p_M = MachinePoint(r.p_M);
-    ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << part.name;
-    ASSERT_TRUE(could_approach(*mesh, r.p_M, r.hand_M)) << part.name;
-    const MachinePoint before = vt.p_M;
-    ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
-    EXPECT_GT(distance(vt.p_M, before), 1e-4) << part.name << ": the tool stayed put";
-    EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << part.name;
-    EXPECT_FALSE(mesh->sweep_collides(before, vt.p_M)) << part.name;
-  }
+  for (const RecordedStall& r : {RecordedStall{0,
+                                               {44.696691268562141, 39.199999899732084, 8.8711440243527591},
+                                               {44.797024848460666, 39.419165913608055, 9.1814299115914739}},
+                                 RecordedStall{1,
+                                               {49.499999900000496, 38.000000100000136, 13.544742735540181},
+                                               {47.709743995382553, 40.482969781072946, 9.2879143239809796}}})
+    expect_leaves(kThreeTools[2], r);
 }
 
 // A flat end mill resting on a face a rounding inside the touch margin,
@@ -378,32 +389,15 @@ TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
 // carried a start 1.1e-10 mm off the judge 4e-10 mm past it (seed 743, 70
 // steps). States recorded from the survey below.
 TEST(Liveness, AFlatEndMillARoundingFromItsJudgeLeaves) {
-  const MachineProfile prof = machine_profile_by_name("hobby-router");
-  const Eigen::Vector3d base = table_base(prof);
-  const auto parts = hard_parts(base);
-  struct Recorded {
-    int part;
-    Eigen::Vector3d p_M, hand_M;
-  };
-  for (const Recorded& r :
-       {Recorded{0, {44.710028623981152, 39.090139392697978, 9.9999999000071469}, {45.758920, 39.672461, 9.078481}},
-        Recorded{2,
-                 {49.026629894642461, 33.991893784023695, 11.999999900004852},
-                 {54.994625871058538, 34.982508333001022, 11.91869818552421}},
-        Recorded{0, {45.32846265835812, 35.800000099889644, 9.8890230037723299}, {44.085735, 36.577886, 14.193835}}}) {
-    const auto& part = parts[static_cast<std::size_t>(r.part)];
-    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, kThreeTools[1], base.z(), part.name);
-    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
-    VirtualTool vt;
-    vt.p_M = MachinePoint(r.p_M);
-    ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << part.name;
-    ASSERT_TRUE(could_approach(*mesh, r.p_M, r.hand_M)) << part.name;
-    const MachinePoint before = vt.p_M;
-    ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
-    EXPECT_GT(distance(vt.p_M, before), 1e-4) << part.name << " from " << r.p_M.transpose() << ": the tool stayed put";
-    EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << part.name;
-    EXPECT_FALSE(mesh->sweep_collides(before, vt.p_M)) << part.name;
-  }
+  for (const RecordedStall& r :
+       {RecordedStall{
+            0, {44.710028623981152, 39.090139392697978, 9.9999999000071469}, {45.758920, 39.672461, 9.078481}},
+        RecordedStall{2,
+                      {49.026629894642461, 33.991893784023695, 11.999999900004852},
+                      {54.994625871058538, 34.982508333001022, 11.91869818552421}},
+        RecordedStall{
+            0, {45.32846265835812, 35.800000099889644, 9.8890230037723299}, {44.085735, 36.577886, 14.193835}}})
+    expect_leaves(kThreeTools[1], r);
 }
 
 // A flat end mill that a braking step left inside the touch margin (a

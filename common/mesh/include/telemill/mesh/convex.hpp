@@ -650,7 +650,7 @@ inline int cut_to_heights(const PointHull& h, double lo, double hi, const Eigen:
 
 // Whether a cylinder core with no margin (a flat end mill) comes within
 // threshold_mm of the hull, decided without GJK in space, where a run
-// circles the cylinder's rim (some 8 iterations a test at contact, each
+// circles the cylinder's rim (some 7 iterations a test near contact, each
 // dearer than this whole test). The points within t of the cylinder lie
 // inside the cylinder grown by t in radius and in height, and hold both
 // the one grown in radius only and the one grown in height only: the three
