@@ -548,7 +548,7 @@ namespace detail {
 inline int hull2_near(const std::array<Eigen::Vector2d, 36>& s, int m, double r_in, double r_out) {
   using V2 = Eigen::Vector2d;
   const double in2 = r_in * r_in, out2 = r_out * r_out;
-  std::array<V2, 2> w{s[0]};
+  std::array<V2, 2> w{s[0], s[0]};  // w[1] is read only once n == 2 has set it
   int n = 1;
   V2 v = s[0];
   auto cross = [](const V2& p, const V2& q) { return p.x() * q.y() - p.y() * q.x(); };
@@ -597,21 +597,20 @@ inline int hull2_near(const std::array<Eigen::Vector2d, 36>& s, int m, double r_
         cross(w[0] - p, -p) * area >= 0.0)
       return 2;
     // Otherwise the nearest point is on an edge through the new point (the
-    // old edge's is v, which the new point improves on).
+    // old edge's is v, which the new point improves on; an old vertex alone
+    // is no nearer than v, and the test below ends such a run).
     double t0 = 0.0, t1 = 0.0;
     const V2 q0 = on_segment(w[0], p, t0), q1 = on_segment(w[1], p, t1);
     const bool first = q0.squaredNorm() <= q1.squaredNorm();
     const V2 q = first ? q0 : q1;
-    const double t = first ? t0 : t1;
     if (!(q.squaredNorm() < vv)) return -1;
     v = q;
-    if (t >= 1.0) {
+    if ((first ? t0 : t1) >= 1.0) {
       w[0] = p;
       n = 1;
     } else {
-      w[0] = first ? w[0] : w[1];
+      if (!first) w[0] = w[1];
       w[1] = p;
-      n = t > 0.0 ? 2 : 1;
     }
   }
   return -1;
