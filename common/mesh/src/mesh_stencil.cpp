@@ -29,13 +29,32 @@ constexpr double kStopSlack = 0.25;
 // The advancement's GJK runs are exact to this near the stop.
 constexpr double kAdvanceTolMm = 1e-9;
 
-// Squared distance between the core (without its margin) and a box. Both
-// are a 2-D set times a z-interval, so the distance splits into a horizontal
-// and a vertical part. It stays squared, without the square roots, because
-// every node of every traversal makes this test.
-[[gnu::always_inline]] inline double box_gap2(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  const double dx = std::max({lo.x() - c.axis_xy.x(), 0.0, c.axis_xy.x() - hi.x()});
-  const double dy = std::max({lo.y() - c.axis_xy.y(), 0.0, c.axis_xy.y() - hi.y()});
+// The core (without its margin) moving by d, as the box tests see it: the
+// box its axis sweeps, its disc's radius and its heights, swept. Made once
+// per query (and per narrowing), so that each box test is a comparison of
+// two boxes: growing every box by the move, as before, cost a ball end
+// mill's step 6% more instructions.
+struct SweptAxis {
+  SweptAxis(const ToolCore& c, const Eigen::Vector3d& d)
+      : x0(c.axis_xy.x() + std::min(d.x(), 0.0)),
+        x1(c.axis_xy.x() + std::max(d.x(), 0.0)),
+        y0(c.axis_xy.y() + std::min(d.y(), 0.0)),
+        y1(c.axis_xy.y() + std::max(d.y(), 0.0)),
+        z0(c.z0 + std::min(d.z(), 0.0)),
+        z1(c.z1 + std::max(d.z(), 0.0)),
+        a(c.a) {}
+  explicit SweptAxis(const ToolCore& c) : SweptAxis(c, Eigen::Vector3d::Zero()) {}
+  double x0, x1, y0, y1, z0, z1, a;
+};
+
+// Squared distance between the swept core (without its margin) and a box.
+// Both are a 2-D set times a z-interval, so the distance splits into a
+// horizontal and a vertical part. It stays squared, without the square
+// roots, because every node of every traversal makes this test.
+[[gnu::always_inline]] inline double box_gap2(const SweptAxis& c, const Eigen::Vector3d& lo,
+                                              const Eigen::Vector3d& hi) {
+  const double dx = std::max({lo.x() - c.x1, 0.0, c.x0 - hi.x()});
+  const double dy = std::max({lo.y() - c.y1, 0.0, c.y0 - hi.y()});
   const double gz = std::max({lo.z() - c.z1, 0.0, c.z0 - hi.z()});
   double gxy2 = dx * dx + dy * dy;
   if (c.a > 0.0) {
@@ -57,7 +76,7 @@ constexpr double kAdvanceTolMm = 1e-9;
 bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double threshold) {
   const double reach = threshold + c.margin;
   if (reach <= 0.0) return true;
-  return box_gap2(c, lo, hi) >= reach * reach;
+  return box_gap2(SweptAxis(c), lo, hi) >= reach * reach;
 }
 
 // The same bound for a box (its centre and half-diagonal).
@@ -66,15 +85,27 @@ double swept_box_lower_bound(const ToolCore& c, const Eigen::Vector3d& lo, const
   return swept_ball_lower_bound(c, 0.5 * (lo + hi), d, 0.5 * (hi - lo).norm());
 }
 
-// Swept-box rejection: the box grown by the move, and, when the move is
-// long against the box, the stick bound as well. `gap2`, when given, gets
-// the grown box's squared gap (box_gap2), an ordering key for the walk.
-[[gnu::always_inline]] inline bool swept_box_far(const ToolCore& c, const Eigen::Vector3d& lo,
-                                                 const Eigen::Vector3d& hi, const Eigen::Vector3d& d, double d_norm,
-                                                 double threshold, double* gap2 = nullptr) {
+// A tool (core c) moving by d, for the swept box tests.
+struct MovingCore {
+  MovingCore(const ToolCore& core, const Eigen::Vector3d& move)
+      : c(core), d(move), d_norm(move.norm()), axis(core, move) {}
+  ToolCore c;
+  Eigen::Vector3d d;
+  double d_norm;
+  SweptAxis axis;
+};
+
+// Swept-box rejection: the box against the box the core sweeps, and, when
+// the move is long against the box, the stick bound as well. `gap2`, when
+// given, gets the squared gap (box_gap2), an ordering key for the walk.
+[[gnu::always_inline]] inline bool swept_box_far(const MovingCore& m, const Eigen::Vector3d& lo,
+                                                 const Eigen::Vector3d& hi, double threshold, double* gap2 = nullptr) {
+  const ToolCore& c = m.c;
+  const Eigen::Vector3d& d = m.d;
+  const double d_norm = m.d_norm;
   const double reach = threshold + c.margin;
   if (reach <= 0.0) return true;
-  const double g2 = box_gap2(c, lo.cwiseMin(lo - d), hi.cwiseMax(hi - d));
+  const double g2 = box_gap2(m.axis, lo, hi);
   if (gap2) *gap2 = g2;
   if (g2 >= reach * reach) return true;
   // Worth its cost only when the move is long against the box (compared
@@ -155,13 +186,15 @@ class PlaneCulls {
 struct StaticCull {
   StaticCull(bool plane_culls, const ToolCore& c, double threshold_mm)
       : core(c),
+        axis(c),
         reach2((threshold_mm + c.margin) * (threshold_mm + c.margin)),
         planes(plane_culls, CullAxes{}, c, Eigen::Vector3d::Zero(), threshold_mm) {}
   bool operator()(const BvhNode& nd, double& key) const {
-    key = box_gap2(core, nd.lo, nd.hi);
+    key = box_gap2(axis, nd.lo, nd.hi);
     return key >= reach2 || planes.node_far(nd);
   }
   ToolCore core;
+  SweptAxis axis;
   double reach2;
   PlaneCulls planes;
 };
@@ -603,7 +636,7 @@ bool MeshStencil::recent_clear_hit(const Eigen::Vector3d& a, const Eigen::Vector
   const ToolModel deep = tool.eroded(kClearHitMm);
   const ToolCore deep_a = deep.at(a), deep_b = deep.at(b);
   const Eigen::Vector3d d = b - a;
-  const double dn = d.norm();
+  const MovingCore moving(deep_a, d);
   // Most recent triangles a query tries past their box are not met (the
   // tool slides along them a skin away, or has left them), and GJK is
   // dearest on those, the tool being that near. Their own planes pass over
@@ -611,7 +644,7 @@ bool MeshStencil::recent_clear_hit(const Eigen::Vector3d& a, const Eigen::Vector
   const PlaneCulls planes(opt_.plane_culls, CullAxes{}, deep_a, d, kContactEpsMm);
   for (int i = 0; i < recent.count; ++i) {
     const Triangle& t = bvh_.triangles()[recent.triangle[static_cast<std::size_t>(i)]];
-    if (swept_box_far(deep_a, lo_of(t), hi_of(t), d, dn, kContactEpsMm)) continue;
+    if (swept_box_far(moving, lo_of(t), hi_of(t), kContactEpsMm)) continue;
     if (planes.triangle_far(t, bvh_.plane_of(t))) continue;
     if (closer_than(deep_b, hull_of(t), kContactEpsMm, t) || closer_than(deep_a, swept_hull_of(t, d), kContactEpsMm, t))
       return true;
@@ -634,13 +667,14 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   const ToolCore core = tool.at(a), end = tool.at(b);
   const double below = kContactEpsMm;
   const Eigen::Vector3d d = b - a;
-  const double dn = d.norm();
+  const MovingCore moving(core, d);
+  const double dn = moving.d_norm;
   const PlaneCulls planes(opt_.plane_culls, axes, core, d, below);
   const PlaneCulls end_planes(opt_.plane_culls, axes, end, Eigen::Vector3d::Zero(), below);
   const Triangle* met = nullptr;
   auto leaf = [&](const Triangle& t) {
     const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
-    if (swept_box_far(core, lo, hi, d, dn, below)) return false;
+    if (swept_box_far(moving, lo, hi, below)) return false;
     const TrianglePlane& own = bvh_.plane_of(t);
     // What the swept tool keeps clear of along a plane, the tool at the end
     // does too: one plane test serves both.
@@ -654,7 +688,7 @@ bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   const bool stopped = walk(
       0.5 * (a + b), 0.5 * dn + below,
       [&](const BvhNode& nd, double& key) {
-        return swept_box_far(core, nd.lo, nd.hi, d, dn, below, &key) || planes.node_far(nd);
+        return swept_box_far(moving, nd.lo, nd.hi, below, &key) || planes.node_far(nd);
       },
       leaf);
   if (met) {
@@ -806,15 +840,24 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
   // settles where that check would refuse it.
   const ToolCore touch_a = tools.judge->at(a);
   const ToolCore tool_a = tools.advance->at(a);
-  const double dn = d.norm();
+  const MovingCore moving(touch_a, d);
+  const double dn = moving.d_norm;
   const PlaneCulls planes(opt_.plane_culls, axes, touch_a, d, kContactEpsMm);
   // Once a contact is known at lam_min, only what comes within `reach` of
   // the tool before it can stop the move sooner (an advancement ends at most
   // `reach` short of the touch), so the search narrows to the shorter move.
   const double reach = (1.0 + kStopSlack) * rest;
+  // The tool moved only up to the contact known, made again when it narrows.
+  MovingCore shorter(tool_a, d);
+  double shorter_lam = 1.0;
   auto far = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-    if (swept_box_far(touch_a, lo, hi, d, dn, kContactEpsMm)) return true;
-    return lam_min < 1.0 && swept_box_far(tool_a, lo, hi, lam_min * d, lam_min * dn, reach);
+    if (swept_box_far(moving, lo, hi, kContactEpsMm)) return true;
+    if (!(lam_min < 1.0)) return false;
+    if (shorter_lam != lam_min) {
+      shorter = MovingCore(tool_a, lam_min * d);
+      shorter_lam = lam_min;
+    }
+    return swept_box_far(shorter, lo, hi, reach);
   };
   // The plane culls of the shorter move, along the contact normals and the
   // normal of the contact found: on a convex surface its tangent plane has
@@ -835,10 +878,11 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
     return narrowed;
   };
   // Nearest boxes first: the contact found there narrows the search early.
+  const SweptAxis standing(tool_a);
   auto cull = [&](const BvhNode& nd, double& key) {
     if (far(nd.lo, nd.hi) || planes.node_far(nd)) return true;
     if (lam_min < 1.0 && narrowed_culls().node_far(nd)) return true;
-    key = box_gap2(tool_a, nd.lo, nd.hi);
+    key = box_gap2(standing, nd.lo, nd.hi);
     return false;
   };
   auto leaf = [&](const Triangle& t) {

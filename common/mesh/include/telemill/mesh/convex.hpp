@@ -719,7 +719,9 @@ struct Extent {
 };
 inline Extent tool_extent_along(const ToolCore& c, const Eigen::Vector3d& n, const Eigen::Vector3d& d) {
   const double centre = n.x() * c.axis_xy.x() + n.y() * c.axis_xy.y();
-  const double side = c.a * std::sqrt(n.x() * n.x() + n.y() * n.y()) + c.margin;
+  // A core without a disc (a ball end mill) skips the root: every node of a
+  // walk asks this.
+  const double side = (c.a > 0.0 ? c.a * std::sqrt(n.x() * n.x() + n.y() * n.y()) : 0.0) + c.margin;
   const double z0 = n.z() * c.z0, z1 = n.z() * c.z1;
   const double along = n.dot(d);
   return {centre - side + std::min(z0, z1) + std::min(0.0, along),
