@@ -584,3 +584,147 @@ TEST(Convex, CylinderWithinAgreesWithGjk) {
   ball_core.margin = 0.0;
   EXPECT_EQ(tmm::cylinder_within(ball_core, h, 0.0), tmm::Verdict::undecided);
 }
+
+// cylinder_triangle_distance() against GJK converged to 1e-12 mm, over
+// random cylinders and triangles (upright and level ones among them, and
+// triangles whose edges pass close by a rim): wherever it answers, the same
+// distance, and the direction GJK separates along. It declines only near
+// contact.
+TEST(Convex, CylinderTriangleDistanceAgreesWithGjk) {
+  std::mt19937 rng(53);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  int answered = 0, on_face = 0, declined_clear = 0, clear = 0, gjk_above = 0, gjk_far_above = 0;
+  for (int i = 0; i < 300000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, true);
+    core.a = 0.01 + core.a;
+    tmm::PointHull h = random_triangle(rng, u);
+    if (i % 16 == 5) h.p[2] = Eigen::Vector3d(h.p[0].x(), h.p[0].y(), h.p[2].z());     // upright
+    if (i % 16 == 7) h.p[1].z() = h.p[2].z() = h.p[0].z() = core.z0 - 0.1 * r01(rng);  // level, below
+    if (i % 16 == 9) {
+      // An edge through a point just off the bottom rim.
+      const double ang = 6.283185307179586 * r01(rng);
+      const Eigen::Vector3d rim(core.axis_xy.x() + core.a * std::cos(ang), core.axis_xy.y() + core.a * std::sin(ang),
+                                core.z0);
+      const Eigen::Vector3d off = rim + 1e-3 * r01(rng) * telemill::testing::draw3(u, rng).normalized();
+      const Eigen::Vector3d dir = telemill::testing::draw3(u, rng).normalized();
+      h.p[0] = off - r01(rng) * dir;
+      h.p[1] = off + r01(rng) * dir;
+    }
+    const Eigen::Vector3d cross = (h.p[1] - h.p[0]).cross(h.p[2] - h.p[0]);
+    if (!(cross.norm() > 1e-9)) continue;
+    const tmm::GjkResult g = tmm::gjk_distance(core, h, 1e-12);
+    double f = -1.0;
+    Eigen::Vector3d n;
+    const Eigen::Vector3d nu = cross.normalized();
+    const bool ok = tmm::cylinder_triangle_distance(core, h.p[0], h.p[1], h.p[2], nu, f, n);
+    if (g.distance > 1e-4) {
+      ++clear;
+      declined_clear += !ok;
+    }
+    if (!ok) continue;
+    ++answered;
+    on_face += std::abs(std::abs(n.dot(nu)) - 1.0) < 1e-15;
+    // GJK's distance is a distance between points of the two: never below
+    // the true one, and short of converging on a rim by up to some 1e-8.
+    ASSERT_LE(f, g.distance + 1e-12 + 1e-12 * g.distance) << "case " << i;
+    // Nor above the lower bound its separating plane gives, where it ends
+    // with one (some 1e-7 mm below, where it stalled on a rim).
+    if (g.lower > 0.0) {
+      ASSERT_GE(f, g.lower - 1e-12) << "case " << i;
+    }
+    gjk_far_above += f < g.distance - 1e-7;
+    gjk_above += f < g.distance - 1e-9;
+    ASSERT_NEAR(n.norm(), 1.0, 1e-12) << "case " << i;
+    if (g.distance > 1e-3) {
+      ASSERT_GT(n.dot(g.separation.normalized()), 1.0 - 1e-6) << "case " << i;
+    }
+  }
+  std::printf(
+      "cylinder_triangle_distance answered %d (%d on the face; GJK more than 1e-9 mm above it in %d, 1e-7 mm in %d); "
+      "declined %d of %d 1e-4 mm or more away\n",
+      answered, on_face, gjk_above, gjk_far_above, declined_clear, clear);
+  // GJK stops short on a rim now and then (0.4% of these, by up to 1e-7 mm).
+  EXPECT_LT(gjk_above, answered / 100);
+  EXPECT_LT(gjk_far_above, answered / 10000);
+  EXPECT_GT(answered, 100000);
+  EXPECT_GT(on_face, 5000);
+  EXPECT_EQ(declined_clear, 0);
+}
+
+// Known gaps: a cylinder's support off a big facet's plane at a gap g, the
+// facet around its foot (the answer is the plane's), then the facet slid
+// off so that one edge passes the rim at a known point.
+TEST(Convex, CylinderTriangleDistanceMatchesKnownGaps) {
+  std::mt19937 rng(59);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+  for (int i = 0; i < 100000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, true);
+    core.a = 0.01 + core.a;
+    Eigen::Vector3d n = telemill::testing::draw3(u, rng).normalized();
+    if (i % 8 == 0) n = Eigen::Vector3d::UnitZ();
+    if (i % 8 == 1) n = Eigen::Vector3d(n.x(), n.y(), 0.0).normalized();
+    const double hxy = std::hypot(n.x(), n.y());
+    Eigen::Vector3d s(core.axis_xy.x(), core.axis_xy.y(),
+                      n.z() > 0.0 ? core.z0 : (n.z() < 0.0 ? core.z1 : 0.5 * (core.z0 + core.z1)));
+    if (hxy > 0.0) s.head<2>() -= core.a * n.head<2>() / hxy;
+    const double g = std::pow(10.0, -6.0 + 6.0 * r01(rng));
+    const Eigen::Vector3d foot = s - g * n;
+    const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+    std::array<Eigen::Vector3d, 3> p{foot + 9.0 * e1, foot - 4.5 * e1 + 8.0 * e2, foot - 4.5 * e1 - 8.0 * e2};
+    if (i % 2 == 1) std::swap(p[1], p[2]);
+    double f = -1.0;
+    Eigen::Vector3d got;
+    const Eigen::Vector3d given = i % 4 < 2 ? n : Eigen::Vector3d(-n);
+    ASSERT_TRUE(tmm::cylinder_triangle_distance(core, p[0], p[1], p[2], given, f, got)) << "case " << i;
+    ASSERT_NEAR(f, g, 1e-12 + 1e-9 * g) << "case " << i;
+    ASSERT_GT(got.dot(n), 1.0 - 1e-12) << "case " << i;
+  }
+  // A level edge just off the bottom rim, square to the radius there, in
+  // the plane whose normal points from it to the rim: the rim's nearest
+  // point to that plane is its foot on the edge, so the gap is exact.
+  for (int i = 0; i < 20000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, true);
+    core.a = 0.01 + core.a;
+    const double ang = 6.283185307179586 * r01(rng), g = std::pow(10.0, -6.0 + 6.0 * r01(rng));
+    const Eigen::Vector3d radial(std::cos(ang), std::sin(ang), 0.0), along(-std::sin(ang), std::cos(ang), 0.0);
+    const Eigen::Vector3d rim(core.axis_xy.x() + core.a * radial.x(), core.axis_xy.y() + core.a * radial.y(), core.z0);
+    // Outside the radius by 0.3 g, below the bottom by 0.4 g: 0.5 g away.
+    const Eigen::Vector3d at = rim + 0.3 * g * radial - 0.4 * g * Eigen::Vector3d::UnitZ();
+    // In that plane, the triangle reaching outward and up from the edge.
+    const Eigen::Vector3d out = 0.8 * radial + 0.6 * Eigen::Vector3d::UnitZ();
+    const std::array<Eigen::Vector3d, 3> p{at - along, at + along, at + out};
+    const Eigen::Vector3d nu = (p[1] - p[0]).cross(p[2] - p[0]).normalized();
+    double f = -1.0;
+    Eigen::Vector3d got;
+    if (!tmm::cylinder_triangle_distance(core, p[0], p[1], p[2], nu, f, got)) {
+      ASSERT_LT(0.5 * g, 2e-7) << "case " << i;  // declined only near its floor
+      continue;
+    }
+    ASSERT_NEAR(f, 0.5 * g, 1e-12 + 1e-9 * g) << "case " << i;
+    ASSERT_GT(got.dot(-0.6 * radial + 0.8 * Eigen::Vector3d::UnitZ()), 1.0 - 1e-6) << "case " << i;
+  }
+  // A triangle beside the side whose plane holds the axis (so the plane
+  // cuts the cylinder): it reaches out radially from a corner g off the
+  // side, which is the nearest point.
+  for (int i = 0; i < 20000; ++i) {
+    tmm::ToolCore core = random_core(rng, u, r01, true);
+    core.a = 0.01 + core.a;
+    core.z1 = core.z0 + 0.1 + 3.0 * r01(rng);
+    const double ang = 6.283185307179586 * r01(rng), g = std::pow(10.0, -6.0 + 6.0 * r01(rng));
+    const Eigen::Vector3d radial(std::cos(ang), std::sin(ang), 0.0);
+    const Eigen::Vector3d mid(core.axis_xy.x(), core.axis_xy.y(), 0.5 * (core.z0 + core.z1));
+    const double half = 0.5 * (core.z1 - core.z0);
+    const Eigen::Vector3d z = 0.9 * half * Eigen::Vector3d::UnitZ();
+    const std::array<Eigen::Vector3d, 3> p{mid + (core.a + g) * radial, mid + (core.a + g + 1.0) * radial + z,
+                                           mid + (core.a + g + 1.0) * radial - z};
+    const Eigen::Vector3d nu = (p[1] - p[0]).cross(p[2] - p[0]).normalized();
+    double f = -1.0;
+    Eigen::Vector3d got;
+    if (!tmm::cylinder_triangle_distance(core, p[0], p[1], p[2], nu, f, got)) {
+      ASSERT_LT(g, 2e-7) << "case " << i;
+      continue;
+    }
+    ASSERT_NEAR(f, g, 1e-12 + 1e-9 * g) << "case " << i;
+    ASSERT_GT(got.dot(-radial), 1.0 - 1e-6) << "case " << i;
+  }
+}

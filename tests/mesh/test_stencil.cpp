@@ -232,9 +232,10 @@ TEST(TriangleBvh, EachTriangleKeepsItsOwnPlane) {
 
 namespace {
 
-// The same queries on the same parts, with every option on and with the
-// options given, give the same results, bit for bit, for every tool.
-void expect_same_answers(const tmm::MeshStencilOptions& off) {
+// The same queries on the same parts, with the options `on` (by default
+// every one) and with the options `off`, give the same results, bit for
+// bit, for every tool.
+void expect_same_answers(const tmm::MeshStencilOptions& off, const tmm::MeshStencilOptions& on = {}) {
   std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
                                             tmm::testing::v_corner()};
   parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
@@ -244,7 +245,7 @@ void expect_same_answers(const tmm::MeshStencilOptions& off) {
   int compared = 0, slid = 0;
   for (const auto& part : parts) {
     for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
-      const tmm::MeshStencil with(part.bodies, tool, -100.0, part.name);
+      const tmm::MeshStencil with(part.bodies, tool, -100.0, part.name, on);
       const tmm::MeshStencil without(part.bodies, tool, -100.0, part.name, off);
       for (int k = 0; k < 150; ++k) {
         const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
@@ -414,5 +415,69 @@ TEST(MeshStencil, ASweepJudgedFreeIsFreeAllAlongIt) {
 TEST(MeshStencil, ExactCylindersChangeNoAnswerOnTheseQueries) {
   tmm::MeshStencilOptions off;
   off.exact_cylinders = false;
-  expect_same_answers(off);
+  off.exact_distances = false;
+  tmm::MeshStencilOptions gjk_distances;
+  gjk_distances.exact_distances = false;
+  expect_same_answers(off, gjk_distances);
+}
+
+// A flat end mill's advancement distances in closed form instead of by
+// GJK: a stop lands where GJK's landed only to within GJK's error, and a
+// search's later passes may part from there (a lift that clears or not, a
+// contact kept or dropped), so some answers differ. Each is free (its end
+// clear of the part and the move there too), most agree to 1e-6 mm, those
+// that differ are on the whole no farther from the target, and for the
+// other tools nothing changes, bit for bit.
+TEST(MeshStencil, ExactDistancesKeepAFlatEndMillsAnswersFreeAndAsNear) {
+  std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
+                                            tmm::testing::v_corner()};
+  parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
+  tmm::MeshStencilOptions gjk;
+  gjk.exact_distances = false;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int compared = 0, slid = 0, apart = 0;
+  double nearer_mm = 0.0;  // over the answers apart: how much nearer the target the exact ones are
+  for (const auto& part : parts) {
+    for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
+      const tmm::MeshStencil exact(part.bodies, tool, -100.0, part.name);
+      const tmm::MeshStencil by_gjk(part.bodies, tool, -100.0, part.name, gjk);
+      for (int k = 0; k < 150; ++k) {
+        const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
+        double lo = p.z() - 8.0, hi = p.z() + 8.0;
+        if (exact.collides(MachinePoint(p.x(), p.y(), lo)) && !exact.collides(MachinePoint(p.x(), p.y(), hi))) {
+          for (int it = 0; it < 40; ++it) {
+            const double z = 0.5 * (lo + hi);
+            (exact.collides(MachinePoint(p.x(), p.y(), z)) ? lo : hi) = z;
+          }
+        }
+        const MachinePoint from(p.x(), p.y(), hi + 1e-5 * u01(rng));
+        if (exact.collides(from)) continue;
+        for (const double len : {1e-4, 0.05, 0.6, 3.0}) {
+          const MachinePoint to(Eigen::Vector3d(from.v + len * telemill::testing::draw3(g, rng).normalized()));
+          MachinePoint a, b;
+          const Status sa = exact.nearest_free(from, to, a), sb = by_gjk.nearest_free(from, to, b);
+          ASSERT_EQ(sa, sb) << part.name;
+          if (tool.kind != ToolKind::flat) {
+            ASSERT_EQ(a.v, b.v) << part.name;
+            continue;
+          }
+          ASSERT_FALSE(exact.collides(a)) << part.name;
+          ASSERT_FALSE(exact.sweep_collides(from, a)) << part.name;
+          apart += (a.v - b.v).norm() > 1e-6;
+          if ((a.v - b.v).norm() > 1e-6) nearer_mm += (b.v - to.v).norm() - (a.v - to.v).norm();
+          slid += a.v != to.v;
+          ++compared;
+        }
+      }
+    }
+  }
+  std::printf(
+      "flat end mill: %d of %d answers (%d slid) more than 1e-6 mm from GJK's, together %.3g mm nearer the target\n",
+      apart, compared, slid, nearer_mm);
+  EXPECT_GT(compared, 1500);
+  EXPECT_GT(slid, 300);
+  EXPECT_LT(apart, compared / 10);
+  EXPECT_GE(nearer_mm, 0.0);
 }

@@ -913,13 +913,22 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       // the triangle. Near the stop (or where GJK stalled, when its plane
       // can be far below the distance) the step is the distance's, as for a
       // converged run.
-      const double floor_mm = c.margin + (k == 0 ? rest : stop);
-      const GjkResult g = gjk_distance_near(c, h, simplex, floor_mm, kAdvanceSlack, kAdvanceTolMm);
-      const double f = g.distance - c.margin;
-      const double f_plane = g.lower - c.margin;
+      double f = 0.0, f_plane = 0.0;
+      if (opt_.exact_distances && cylinder_triangle_distance(c, t.a, t.b, t.c, own.n, f, n)) {
+        // A flat end mill clear of the triangle's plane: its distance and
+        // normal in closed form (on the face, or on an edge by a rim), where
+        // GJK took three runs of some ten iterations a triangle circling the
+        // rim, 47% of the step.
+        f_plane = f;
+      } else {
+        const double floor_mm = c.margin + (k == 0 ? rest : stop);
+        const GjkResult g = gjk_distance_near(c, h, simplex, floor_mm, kAdvanceSlack, kAdvanceTolMm);
+        f = g.distance - c.margin;
+        f_plane = g.lower - c.margin;
+        n = contact_normal(c, h, g, t);
+      }
       if (k == 0) stop = std::min(rest, 0.5 * std::max(f, 0.0));
-      n = contact_normal(c, h, g, t);
-      if (c.margin == 0.0) n = snapped_normal(n, c, t, bvh_.plane_of(t));
+      if (c.margin == 0.0) n = snapped_normal(n, c, t, own);
       // The distance is convex along the move: once it is not
       // decreasing it never will, so this triangle is never met.
       // A move projected onto a contact plane keeps a rounding-level

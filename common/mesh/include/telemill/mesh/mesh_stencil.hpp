@@ -71,6 +71,14 @@ struct MeshStencilOptions {
   // move tangent to a face), so the two part only where a distance lies that
   // near a threshold; off only so that tests can compare the two.
   bool exact_cylinders{true};
+  // Measure a flat end mill's distances in the first-contact search's
+  // advancement in closed form (cylinder_triangle_distance), exact up to
+  // rounding, where GJK, good to 1e-9 mm, circles the rim some ten
+  // iterations a run. A stop then lands where GJK's would only to within
+  // that error, so answers differ by roundings, and a search's later
+  // passes may take other ways from there; off only so that tests can
+  // compare the two.
+  bool exact_distances{true};
 };
 
 // Unit directions a query also culls along, beside the boxes: the contact
