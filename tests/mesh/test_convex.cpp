@@ -82,6 +82,15 @@ tmm::ToolCore random_core(Rng& rng, std::uniform_real_distribution<double>& u,
   return core;
 }
 
+// A cylinder core whose radius is at least 0.01 mm.
+template <typename Rng>
+tmm::ToolCore random_cylinder(Rng& rng, std::uniform_real_distribution<double>& u,
+                              std::uniform_real_distribution<double>& r01) {
+  tmm::ToolCore core = random_core(rng, u, r01, true);
+  core.a += 0.01;
+  return core;
+}
+
 }  // namespace
 
 TEST(Convex, SegmentCoreMatchesPointTriangleDistance) {
@@ -521,8 +530,7 @@ TEST(Convex, CylinderWithinAgreesWithGjk) {
   int yes = 0, no = 0, undecided = 0, yes_beyond_1e9 = 0, pairs_compared = 0, small_clear = 0,
       small_clear_undecided = 0;
   for (int i = 0; i < 200000; ++i) {
-    tmm::ToolCore core = random_core(rng, u, r01, true);
-    core.a = 0.01 + core.a;
+    tmm::ToolCore core = random_cylinder(rng, u, r01);
     tmm::PointHull h = random_triangle(rng, u);
     if (i % 16 == 5 || i % 16 == 6) h.p[2] = Eigen::Vector3d(h.p[0].x(), h.p[0].y(), h.p[2].z());  // upright
     if (i % 16 == 7 || i % 16 == 8) h.p[1].z() = h.p[2].z() = h.p[0].z() = core.z0;  // level with the bottom
@@ -595,8 +603,7 @@ TEST(Convex, CylinderTriangleDistanceAgreesWithGjk) {
   std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
   int answered = 0, on_face = 0, declined_clear = 0, clear = 0, gjk_above = 0, gjk_far_above = 0;
   for (int i = 0; i < 300000; ++i) {
-    tmm::ToolCore core = random_core(rng, u, r01, true);
-    core.a = 0.01 + core.a;
+    tmm::ToolCore core = random_cylinder(rng, u, r01);
     tmm::PointHull h = random_triangle(rng, u);
     if (i % 16 == 5) h.p[2] = Eigen::Vector3d(h.p[0].x(), h.p[0].y(), h.p[2].z());     // upright
     if (i % 16 == 7) h.p[1].z() = h.p[2].z() = h.p[0].z() = core.z0 - 0.1 * r01(rng);  // level, below
@@ -651,15 +658,16 @@ TEST(Convex, CylinderTriangleDistanceAgreesWithGjk) {
   EXPECT_EQ(declined_clear, 0);
 }
 
-// Known gaps: a cylinder's support off a big facet's plane at a gap g, the
-// facet around its foot (the answer is the plane's), then the facet slid
-// off so that one edge passes the rim at a known point.
+// Known gaps: a big facet around the foot of the cylinder's support, at a
+// gap g off its plane (the plane's distance); a level edge off the bottom
+// rim, in the plane whose normal points at the rim (the foot on the edge);
+// and a facet beside the side whose plane holds the axis, so that the plane
+// cuts the cylinder (its corner nearest).
 TEST(Convex, CylinderTriangleDistanceMatchesKnownGaps) {
   std::mt19937 rng(59);
   std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
   for (int i = 0; i < 100000; ++i) {
-    tmm::ToolCore core = random_core(rng, u, r01, true);
-    core.a = 0.01 + core.a;
+    tmm::ToolCore core = random_cylinder(rng, u, r01);
     Eigen::Vector3d n = telemill::testing::draw3(u, rng).normalized();
     if (i % 8 == 0) n = Eigen::Vector3d::UnitZ();
     if (i % 8 == 1) n = Eigen::Vector3d(n.x(), n.y(), 0.0).normalized();
@@ -683,8 +691,7 @@ TEST(Convex, CylinderTriangleDistanceMatchesKnownGaps) {
   // the plane whose normal points from it to the rim: the rim's nearest
   // point to that plane is its foot on the edge, so the gap is exact.
   for (int i = 0; i < 20000; ++i) {
-    tmm::ToolCore core = random_core(rng, u, r01, true);
-    core.a = 0.01 + core.a;
+    tmm::ToolCore core = random_cylinder(rng, u, r01);
     const double ang = 6.283185307179586 * r01(rng), g = std::pow(10.0, -6.0 + 6.0 * r01(rng));
     const Eigen::Vector3d radial(std::cos(ang), std::sin(ang), 0.0), along(-std::sin(ang), std::cos(ang), 0.0);
     const Eigen::Vector3d rim(core.axis_xy.x() + core.a * radial.x(), core.axis_xy.y() + core.a * radial.y(), core.z0);
@@ -707,8 +714,7 @@ TEST(Convex, CylinderTriangleDistanceMatchesKnownGaps) {
   // cuts the cylinder): it reaches out radially from a corner g off the
   // side, which is the nearest point.
   for (int i = 0; i < 20000; ++i) {
-    tmm::ToolCore core = random_core(rng, u, r01, true);
-    core.a = 0.01 + core.a;
+    tmm::ToolCore core = random_cylinder(rng, u, r01);
     core.z1 = core.z0 + 0.1 + 3.0 * r01(rng);
     const double ang = 6.283185307179586 * r01(rng), g = std::pow(10.0, -6.0 + 6.0 * r01(rng));
     const Eigen::Vector3d radial(std::cos(ang), std::sin(ang), 0.0);

@@ -3,6 +3,7 @@
 
 #include <limits>
 #include <random>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -232,47 +233,60 @@ TEST(TriangleBvh, EachTriangleKeepsItsOwnPlane) {
 
 namespace {
 
-// The same queries on the same parts, with the options `on` (by default
-// every one) and with the options `off`, give the same results, bit for
-// bit, for every tool.
-void expect_same_answers(const tmm::MeshStencilOptions& off, const tmm::MeshStencilOptions& on = {}) {
+// The queries both tests below make: on four parts, for three tools, 150
+// starts a part (on the surface above a random point, bisected on
+// collides(), or the point itself) and four moves from each, of 1e-4 to
+// 3 mm. `each` gets the tool, a stencil with the options `a` and one with
+// `b`, and the move.
+template <typename Each>
+void for_each_query(const tmm::MeshStencilOptions& a, const tmm::MeshStencilOptions& b, Each&& each) {
   std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
                                             tmm::testing::v_corner()};
   parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::normal_distribution<double> g(0.0, 1.0);
-  int compared = 0, slid = 0;
   for (const auto& part : parts) {
     for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
-      const tmm::MeshStencil with(part.bodies, tool, -100.0, part.name, on);
-      const tmm::MeshStencil without(part.bodies, tool, -100.0, part.name, off);
+      const tmm::MeshStencil with_a(part.bodies, tool, -100.0, part.name, a);
+      const tmm::MeshStencil with_b(part.bodies, tool, -100.0, part.name, b);
       for (int k = 0; k < 150; ++k) {
         const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
-        // A point on the surface above p (bisected on collides()), or p itself.
         double lo = p.z() - 8.0, hi = p.z() + 8.0;
-        if (with.collides(MachinePoint(p.x(), p.y(), lo)) && !with.collides(MachinePoint(p.x(), p.y(), hi))) {
+        if (with_a.collides(MachinePoint(p.x(), p.y(), lo)) && !with_a.collides(MachinePoint(p.x(), p.y(), hi))) {
           for (int it = 0; it < 40; ++it) {
             const double z = 0.5 * (lo + hi);
-            (with.collides(MachinePoint(p.x(), p.y(), z)) ? lo : hi) = z;
+            (with_a.collides(MachinePoint(p.x(), p.y(), z)) ? lo : hi) = z;
           }
         }
         const MachinePoint from(p.x(), p.y(), hi + 1e-5 * u01(rng));
         for (const double len : {1e-4, 0.05, 0.6, 3.0}) {
           const MachinePoint to(Eigen::Vector3d(from.v + len * telemill::testing::draw3(g, rng).normalized()));
-          ASSERT_EQ(with.collides(to), without.collides(to)) << part.name;
-          ASSERT_EQ(with.sweep_collides(from, to), without.sweep_collides(from, to)) << part.name;
-          if (with.collides(from)) continue;
-          MachinePoint a, b;
-          const Status sa = with.nearest_free(from, to, a), sb = without.nearest_free(from, to, b);
-          ASSERT_EQ(sa, sb) << part.name;
-          ASSERT_EQ(a.v, b.v) << part.name << " from " << from.v.transpose() << " to " << to.v.transpose();
-          slid += a.v != to.v;
-          ++compared;
+          each(part.name, tool, with_a, with_b, from, to);
+          if (::testing::Test::HasFatalFailure()) return;
         }
       }
     }
   }
+}
+
+// The same queries with the options `on` (by default every one) and with
+// the options `off` give the same results, bit for bit, for every tool.
+void expect_same_answers(const tmm::MeshStencilOptions& off, const tmm::MeshStencilOptions& on = {}) {
+  int compared = 0, slid = 0;
+  for_each_query(on, off,
+                 [&](const std::string& name, const ToolShape&, const tmm::MeshStencil& with,
+                     const tmm::MeshStencil& without, const MachinePoint& from, const MachinePoint& to) {
+                   ASSERT_EQ(with.collides(to), without.collides(to)) << name;
+                   ASSERT_EQ(with.sweep_collides(from, to), without.sweep_collides(from, to)) << name;
+                   if (with.collides(from)) return;
+                   MachinePoint a, b;
+                   const Status sa = with.nearest_free(from, to, a), sb = without.nearest_free(from, to, b);
+                   ASSERT_EQ(sa, sb) << name;
+                   ASSERT_EQ(a.v, b.v) << name << " from " << from.v.transpose() << " to " << to.v.transpose();
+                   slid += a.v != to.v;
+                   ++compared;
+                 });
   EXPECT_GT(compared, 5000);
   EXPECT_GT(slid, 1000) << "too few searches met the parts";
 }
@@ -429,50 +443,30 @@ TEST(MeshStencil, ExactCylindersChangeNoAnswerOnTheseQueries) {
 // that differ are on the whole no farther from the target, and for the
 // other tools nothing changes, bit for bit.
 TEST(MeshStencil, ExactDistancesKeepAFlatEndMillsAnswersFreeAndAsNear) {
-  std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
-                                            tmm::testing::v_corner()};
-  parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
   tmm::MeshStencilOptions gjk;
   gjk.exact_distances = false;
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  std::normal_distribution<double> g(0.0, 1.0);
   int compared = 0, slid = 0, apart = 0;
   double nearer_mm = 0.0;  // over the answers apart: how much nearer the target the exact ones are
-  for (const auto& part : parts) {
-    for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
-      const tmm::MeshStencil exact(part.bodies, tool, -100.0, part.name);
-      const tmm::MeshStencil by_gjk(part.bodies, tool, -100.0, part.name, gjk);
-      for (int k = 0; k < 150; ++k) {
-        const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
-        double lo = p.z() - 8.0, hi = p.z() + 8.0;
-        if (exact.collides(MachinePoint(p.x(), p.y(), lo)) && !exact.collides(MachinePoint(p.x(), p.y(), hi))) {
-          for (int it = 0; it < 40; ++it) {
-            const double z = 0.5 * (lo + hi);
-            (exact.collides(MachinePoint(p.x(), p.y(), z)) ? lo : hi) = z;
-          }
-        }
-        const MachinePoint from(p.x(), p.y(), hi + 1e-5 * u01(rng));
-        if (exact.collides(from)) continue;
-        for (const double len : {1e-4, 0.05, 0.6, 3.0}) {
-          const MachinePoint to(Eigen::Vector3d(from.v + len * telemill::testing::draw3(g, rng).normalized()));
-          MachinePoint a, b;
-          const Status sa = exact.nearest_free(from, to, a), sb = by_gjk.nearest_free(from, to, b);
-          ASSERT_EQ(sa, sb) << part.name;
-          if (tool.kind != ToolKind::flat) {
-            ASSERT_EQ(a.v, b.v) << part.name;
-            continue;
-          }
-          ASSERT_FALSE(exact.collides(a)) << part.name;
-          ASSERT_FALSE(exact.sweep_collides(from, a)) << part.name;
-          apart += (a.v - b.v).norm() > 1e-6;
-          if ((a.v - b.v).norm() > 1e-6) nearer_mm += (b.v - to.v).norm() - (a.v - to.v).norm();
-          slid += a.v != to.v;
-          ++compared;
-        }
-      }
-    }
-  }
+  for_each_query({}, gjk,
+                 [&](const std::string& name, const ToolShape& tool, const tmm::MeshStencil& exact,
+                     const tmm::MeshStencil& by_gjk, const MachinePoint& from, const MachinePoint& to) {
+                   if (exact.collides(from)) return;
+                   MachinePoint a, b;
+                   const Status sa = exact.nearest_free(from, to, a), sb = by_gjk.nearest_free(from, to, b);
+                   ASSERT_EQ(sa, sb) << name;
+                   if (tool.kind != ToolKind::flat) {
+                     ASSERT_EQ(a.v, b.v) << name;
+                     return;
+                   }
+                   ASSERT_FALSE(exact.collides(a)) << name;
+                   ASSERT_FALSE(exact.sweep_collides(from, a)) << name;
+                   if ((a.v - b.v).norm() > 1e-6) {
+                     ++apart;
+                     nearer_mm += (b.v - to.v).norm() - (a.v - to.v).norm();
+                   }
+                   slid += a.v != to.v;
+                   ++compared;
+                 });
   std::printf(
       "flat end mill: %d of %d answers (%d slid) more than 1e-6 mm from GJK's, together %.3g mm nearer the target\n",
       apart, compared, slid, nearer_mm);

@@ -915,10 +915,9 @@ double MeshStencil::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3
       // converged run.
       double f = 0.0, f_plane = 0.0;
       if (opt_.exact_distances && cylinder_triangle_distance(c, t.a, t.b, t.c, own.n, f, n)) {
-        // A flat end mill clear of the triangle's plane: its distance and
-        // normal in closed form (on the face, or on an edge by a rim), where
-        // GJK took three runs of some ten iterations a triangle circling the
-        // rim, 47% of the step.
+        // A flat end mill's distance and normal in closed form (on the
+        // face, or on an edge), where GJK took three runs of some ten
+        // iterations a triangle circling the rim, 47% of the step.
         f_plane = f;
       } else {
         const double floor_mm = c.margin + (k == 0 ? rest : stop);

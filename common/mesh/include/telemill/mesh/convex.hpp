@@ -709,7 +709,7 @@ inline bool segment_cylinder_distance(const ToolCore& c, const Eigen::Vector3d& 
     for (int j = i; j > 0 && cut[static_cast<std::size_t>(j)] < cut[static_cast<std::size_t>(j - 1)]; --j)
       std::swap(cut[static_cast<std::size_t>(j)], cut[static_cast<std::size_t>(j - 1)]);
   }
-  // The squared distance at s, and its first two derivatives on a rim piece.
+  // The squared distance at s.
   auto dist2 = [&](double s) {
     const Eigen::Vector2d w = w0 + s * vxy;
     const double h = std::max(0.0, w.norm() - c.a);
@@ -734,7 +734,8 @@ inline bool segment_cylinder_distance(const ToolCore& c, const Eigen::Vector3d& 
     const Eigen::Vector2d wm = w0 + mid * vxy;
     const double zm = p.z() + mid * v.z();
     const bool outside = wm.squaredNorm() > c.a * c.a;
-    const bool below = zm<c.z0, above = zm> c.z1;
+    const bool below = zm < c.z0;
+    const bool above = zm > c.z1;
     if (!outside && !below && !above) return false;  // the segment enters the cylinder
     if (!outside) continue;                          // linear: an end is nearest
     if (!below && !above) {
@@ -742,7 +743,8 @@ inline bool segment_cylinder_distance(const ToolCore& c, const Eigen::Vector3d& 
       if (qa > 0.0) consider(std::clamp(-qb / qa, lo, hi));
       continue;
     }
-    // By a rim: the squared distance (r - a)^2 + dz^2, smooth and convex.
+    // By a rim: the squared distance (r - a)^2 + dz^2, smooth and convex;
+    // its slope and curvature at s.
     const double dz_ds = below ? -v.z() : v.z();
     auto slope = [&](double s, double& curv) {
       const Eigen::Vector2d w = w0 + s * vxy;
