@@ -464,6 +464,18 @@ struct LastNormals {
 };
 constinit thread_local LastNormals t_last_normals{};
 
+// This thread's last search's contact normals, if it searched the stencil
+// `owner`, as cull axes.
+CullAxes last_normals(std::uint64_t owner) {
+  CullAxes axes;
+  if (t_last_normals.owner != owner) return axes;
+  for (int i = 0; i < t_last_normals.count; ++i) {
+    const auto& ni = t_last_normals.n[static_cast<std::size_t>(i)];
+    axes.n[static_cast<std::size_t>(axes.count++)] = Eigen::Vector3d(ni[0], ni[1], ni[2]);
+  }
+  return axes;
+}
+
 // This thread's recent hits, for the stencil `owner`.
 RecentHits& recent_hits(std::uint64_t owner) {
   RecentHits& recent = t_hits;
@@ -793,13 +805,7 @@ bool MeshStencil::sweep_collides(const MachinePoint& a_M, const MachinePoint& b_
   // The sweeps cull along the last search's contact normals (LastNormals):
   // on the 1M relief at 1 kHz, 2.2% fewer of a ball's instructions and 2.6%
   // of a flat end mill's, the same answers.
-  CullAxes axes;
-  if (t_last_normals.owner == id_) {
-    for (int i = 0; i < t_last_normals.count; ++i) {
-      const auto& ni = t_last_normals.n[static_cast<std::size_t>(i)];
-      axes.n[static_cast<std::size_t>(axes.count++)] = Eigen::Vector3d(ni[0], ni[1], ni[2]);
-    }
-  }
+  const CullAxes axes = last_normals(id_);
   // A start inside the touch margin (where a braking step can land: it lies
   // inside a sweep an earlier step verified, and GJK on that sweep's hull is
   // only good to about 1e-10 mm) is judged with the start tool nearest_free()
