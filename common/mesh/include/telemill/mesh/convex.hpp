@@ -824,6 +824,18 @@ inline bool cylinder_triangle_distance(const ToolCore& c, const Eigen::Vector3d&
   const std::array<const Eigen::Vector3d*, 3> from{&p0, &p1, &p2};
   const std::array<const Eigen::Vector3d*, 3> edge{&e0, &e1, &e2};
   for (std::size_t i = 0; i < 3; ++i) {
+    // An edge whose heights, or whose shadow from above, keep it farther
+    // than the nearest edge so far cannot beat it: skipped unsearched.
+    if (best < std::numeric_limits<double>::infinity()) {
+      const Eigen::Vector3d& p = *from[i];
+      const Eigen::Vector3d q = p + *edge[i];
+      const double up = std::max(std::max(c.z0 - std::max(p.z(), q.z()), std::min(p.z(), q.z()) - c.z1), 0.0);
+      if (up > best) continue;
+      const Eigen::Vector2d w(p.x() - c.axis_xy.x(), p.y() - c.axis_xy.y()), v(edge[i]->x(), edge[i]->y());
+      const double vv = v.squaredNorm();
+      const double k = vv > 0.0 ? std::clamp(-w.dot(v) / vv, 0.0, 1.0) : 0.0;
+      if ((w + k * v).norm() - c.a > best) continue;
+    }
     double d = 0.0, t = 0.0;
     if (!detail::segment_cylinder_distance(c, *from[i], *edge[i], d, t)) return false;
     if (d < best) {
