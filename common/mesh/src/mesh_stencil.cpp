@@ -185,15 +185,13 @@ class PlaneCulls {
 // the node slabs, and for the leaves the triangles' own planes (`planes`).
 struct StaticCull {
   StaticCull(bool plane_culls, const ToolCore& c, double threshold_mm)
-      : core(c),
-        axis(c),
+      : axis(c),
         reach2((threshold_mm + c.margin) * (threshold_mm + c.margin)),
         planes(plane_culls, CullAxes{}, c, Eigen::Vector3d::Zero(), threshold_mm) {}
   bool operator()(const BvhNode& nd, double& key) const {
     key = box_gap2(axis, nd.lo, nd.hi);
     return key >= reach2 || planes.node_far(nd);
   }
-  ToolCore core;
   SweptAxis axis;
   double reach2;
   PlaneCulls planes;
