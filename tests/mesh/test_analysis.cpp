@@ -400,6 +400,21 @@ TEST(Liveness, AFlatEndMillARoundingFromItsJudgeLeaves) {
     expect_leaves(kThreeTools[1], r);
 }
 
+// A flat end mill whose bottom rim rests on the top face of a wall, a hair
+// past its edge (1.7e-6 mm over it, 5.7e-9 mm below the face), slides along
+// the top towards a hand inside the wall. Its core touches, so the contact
+// normal comes from a shrunk copy; shrunk by 1e-5 mm the rim lay wholly off
+// the face, past the edge, and the edge's slanted normal forbade the slide
+// over the top while the wall's side forbade the way down: the tool stood
+// still for 167 steps (state recorded from the survey below: the deep
+// pocket, seed 1037). Shrunk by 1e-6 mm first, the rim still lies over the
+// face, and the face's normal lets the tool slide.
+TEST(Liveness, AFlatEndMillOnAWallsTopJustPastItsEdgeSlidesAlongTheTop) {
+  expect_leaves(kThreeTools[1], RecordedStall{1,
+                                              {49.499998260426722, 37.20343493544798, 15.999999994342991},
+                                              {47.393793703007404, 39.24053849468234, 11.413095492391392}});
+}
+
 // A flat end mill that a braking step left inside the touch margin (a
 // braking step lands inside a sweep an earlier step verified, and GJK on that
 // sweep's hull is only good to about 1e-10 mm) moves again once the hand

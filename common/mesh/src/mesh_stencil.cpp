@@ -289,19 +289,24 @@ bool leaves_along_separation(const ToolCore& c, const Triangle& t, const Eigen::
 // the valid normals fill a cone, and the face normal, the old fallback, is
 // the wrong one when the tool touches the edge with its side (it forbids
 // sliding down the other face, and the tool stayed put). So a core closer
-// than 1e-7 mm takes the direction from a copy shrunk by 1e-5 mm, where the
-// gap is defined and the direction good to 1e-4 rad; only a deeper overlap
-// falls back to the face normal.
+// than 1e-7 mm takes the direction from a copy shrunk by 1e-6 mm, where the
+// gap is defined, or, overlapping deeper, by 1e-5 mm; only a deeper overlap
+// still falls back to the face normal. The smaller shrink comes first
+// because a shrunk copy can lose the feature the tool touches: a flat end
+// mill whose rim lay on a wall's top face 1.7e-6 mm past its edge, shrunk
+// by 1e-5 mm, lay wholly past the edge, whose slanted normal forbade both
+// the slide over the top and (with the wall's side) the way down.
 Eigen::Vector3d contact_normal(const ToolCore& c, const PointHull& h, const GjkResult& g, const Triangle& t) {
   constexpr double kTrustMm = 1e-7;
-  constexpr double kShrinkMm = 1e-5;
   if (g.distance >= kTrustMm && g.separation.norm() > 1e-12) return g.separation.normalized();
-  ToolCore shrunk = c;
-  shrunk.a = std::max(0.0, c.a - kShrinkMm);
-  shrunk.z0 += kShrinkMm;
-  shrunk.z1 -= kShrinkMm;
-  const GjkResult gs = gjk_distance(shrunk, h);
-  if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return gs.separation.normalized();
+  for (const double shrink_mm : {1e-6, 1e-5}) {
+    ToolCore shrunk = c;
+    shrunk.a = std::max(0.0, c.a - shrink_mm);
+    shrunk.z0 += shrink_mm;
+    shrunk.z1 -= shrink_mm;
+    const GjkResult gs = gjk_distance(shrunk, h);
+    if (gs.distance > 1e-12 && gs.separation.norm() > 1e-12) return gs.separation.normalized();
+  }
   Eigen::Vector3d fn = (t.b - t.a).cross(t.c - t.a).normalized();
   const Eigen::Vector3d centre(c.axis_xy.x(), c.axis_xy.y(), 0.5 * (c.z0 + c.z1));
   if (fn.dot(centre - t.a) < 0.0) fn = -fn;
