@@ -335,6 +335,19 @@ TEST(Liveness, TheToolKeepsFollowingTheHandOverACurvedPart) {
 
 namespace {
 
+// One of the hard parts with a tool, and the analysis step on it.
+struct OnHardPart {
+  OnHardPart(int part_index, const ToolShape& tool)
+      : prof(machine_profile_by_name("hobby-router")),
+        part(hard_parts(table_base(prof))[static_cast<std::size_t>(part_index)]),
+        mesh(std::make_shared<tmm::MeshStencil>(part.bodies, tool, table_base(prof).z(), part.name)),
+        model(prof, mesh, ContactModel::sliding) {}
+  MachineProfile prof;
+  tmm::testing::TestPart part;
+  std::shared_ptr<tmm::MeshStencil> mesh;
+  VirtualToolModel model;
+};
+
 // A state a survey run stood still in: the tool at rest at p_M, the hand at
 // hand_M, on one of the hard parts.
 struct RecordedStall {
@@ -345,20 +358,50 @@ struct RecordedStall {
 // From the recorded state, one analysis step with `tool` moves the tool
 // nearer the hand along a free sweep, where a free short move would.
 void expect_leaves(const ToolShape& tool, const RecordedStall& r) {
-  const MachineProfile prof = machine_profile_by_name("hobby-router");
-  const Eigen::Vector3d base = table_base(prof);
-  const auto part = hard_parts(base)[static_cast<std::size_t>(r.part)];
-  const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, tool, base.z(), part.name);
-  const VirtualToolModel m(prof, mesh, ContactModel::sliding);
+  const OnHardPart on(r.part, tool);
+  const MachineProfile& prof = on.prof;
+  const tmm::MeshStencil& mesh = *on.mesh;
+  const VirtualToolModel& m = on.model;
+  const std::string& name = on.part.name;
   VirtualTool vt;
   vt.p_M = MachinePoint(r.p_M);
-  ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << part.name;
-  ASSERT_TRUE(could_approach(*mesh, r.p_M, r.hand_M)) << part.name;
+  ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << name;
+  ASSERT_TRUE(could_approach(mesh, r.p_M, r.hand_M)) << name;
   const MachinePoint before = vt.p_M;
-  ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
-  EXPECT_GT(distance(vt.p_M, before), 1e-4) << part.name << " from " << r.p_M.transpose() << ": the tool stayed put";
-  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << part.name;
-  EXPECT_FALSE(mesh->sweep_collides(before, vt.p_M)) << part.name;
+  ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << name;
+  EXPECT_GT(distance(vt.p_M, before), 1e-4) << name << " from " << r.p_M.transpose() << ": the tool stayed put";
+  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << name;
+  EXPECT_FALSE(mesh.sweep_collides(before, vt.p_M)) << name;
+}
+
+// A state a survey run stood still in, inside the touch margin: the tool at
+// p_M moving by step_M, the hand at hand_M.
+struct RecordedInside {
+  int part;
+  Eigen::Vector3d p_M, step_M, hand_M;
+};
+
+// From the recorded state, which collides(), the tool with `tool` moves off
+// within five analysis steps, nearer the hand and penetrating nothing.
+void expect_leaves_the_margin(const ToolShape& tool, const RecordedInside& r) {
+  const OnHardPart on(r.part, tool);
+  const MachineProfile& prof = on.prof;
+  const tmm::MeshStencil& mesh = *on.mesh;
+  const VirtualToolModel& m = on.model;
+  const std::string& name = on.part.name;
+  ASSERT_TRUE(mesh.collides(MachinePoint(r.p_M))) << name << ": the state must lie inside the margin";
+  VirtualTool vt;
+  vt.p_M = MachinePoint(r.p_M);
+  vt.step_M = MachineVec(r.step_M);
+  std::vector<MachinePoint> path{vt.p_M};
+  for (int k = 0; k < 5; ++k) {
+    ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << name;
+    path.push_back(vt.p_M);
+  }
+  // It may slide on inside the margin (by some 1e-10 mm), but not deeper.
+  EXPECT_GT(distance(path.back(), path.front()), 0.1) << name << ": the tool stayed put";
+  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - r.p_M).norm()) << name;
+  expect_no_penetration(mesh, path, name);
 }
 
 }  // namespace
@@ -367,7 +410,10 @@ void expect_leaves(const ToolShape& tool, const RecordedStall& r) {
 // from it moves. GJK on the hull of the move put the swept tool 1e-10 mm
 // inside the face it leaves, so every move was refused and the tool stood
 // still for 98 and 99 steps (states recorded from the survey below: the thin
-// wall, seed 121, and the deep pocket, seed 200).
+// wall, seed 121, and the deep pocket, seed 200). Decided in the plane, as
+// a bull-nose tool's tests against its side now are, both states lie a
+// rounding inside the touch tool (they collide()), so they are left as
+// starts inside the margin are.
 TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
   for (const RecordedStall& r : {RecordedStall{0,
                                                {44.696691268562141, 39.199999899732084, 8.8711440243527591},
@@ -375,7 +421,7 @@ TEST(Liveness, AToolTouchingAFaceWithinRoundingLeavesIt) {
                                  RecordedStall{1,
                                                {49.499999900000496, 38.000000100000136, 13.544742735540181},
                                                {47.709743995382553, 40.482969781072946, 9.2879143239809796}}})
-    expect_leaves(kThreeTools[2], r);
+    expect_leaves_the_margin(kThreeTools[2], RecordedInside{r.part, r.p_M, Eigen::Vector3d::Zero(), r.hand_M});
 }
 
 // A flat end mill resting on a face a rounding inside the touch margin,
@@ -424,38 +470,37 @@ TEST(Liveness, AFlatEndMillOnAWallsTopJustPastItsEdgeSlidesAlongTheTop) {
 // recorded from the survey: the thin wall, seed 204, and the deep pocket,
 // seed 135).
 TEST(Liveness, AToolLeftInsideTheTouchMarginLeavesIt) {
-  const MachineProfile prof = machine_profile_by_name("hobby-router");
-  const Eigen::Vector3d base = table_base(prof);
-  const auto parts = hard_parts(base);
-  struct Recorded {
-    int part;
-    Eigen::Vector3d p_M, step_M, hand_M;
-  };
-  for (const Recorded& r : {Recorded{0,
-                                     {54.324678455197919, 39.199999898776412, 4.9765615598168136},
-                                     {0.0, 0.0, 0.0},
-                                     {45.077837245928599, 35.973052664273624, 12.062203307565323}},
-                            Recorded{1,
-                                     {50.50000010015296, 38.000000099995589, 12.437851573699753},
-                                     {2.3438730181809877e-11, 9.7405252046157662e-11, 0.023671875142356719},
-                                     {53.590090499728426, 39.25118124239988, 18.906495771790627}}}) {
-    const auto& part = parts[static_cast<std::size_t>(r.part)];
-    const auto mesh = std::make_shared<tmm::MeshStencil>(part.bodies, kThreeTools[1], base.z(), part.name);
-    const VirtualToolModel m(prof, mesh, ContactModel::sliding);
-    ASSERT_TRUE(mesh->collides(MachinePoint(r.p_M))) << part.name << ": the state must lie inside the margin";
-    VirtualTool vt;
-    vt.p_M = MachinePoint(r.p_M);
-    vt.step_M = MachineVec(r.step_M);
-    std::vector<MachinePoint> path{vt.p_M};
-    for (int k = 0; k < 5; ++k) {
-      ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << part.name;
-      path.push_back(vt.p_M);
-    }
-    // It may slide on inside the margin (by some 1e-10 mm), but not deeper.
-    EXPECT_GT(distance(path.back(), path.front()), 0.1) << part.name << ": the tool stayed put";
-    EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - r.p_M).norm()) << part.name;
-    expect_no_penetration(*mesh, path, part.name);
-  }
+  expect_leaves_the_margin(kThreeTools[1],
+                           RecordedInside{0,
+                                          {54.324678455197919, 39.199999898776412, 4.9765615598168136},
+                                          {0.0, 0.0, 0.0},
+                                          {45.077837245928599, 35.973052664273624, 12.062203307565323}});
+  expect_leaves_the_margin(kThreeTools[1],
+                           RecordedInside{1,
+                                          {50.50000010015296, 38.000000099995589, 12.437851573699753},
+                                          {2.3438730181809877e-11, 9.7405252046157662e-11, 0.023671875142356719},
+                                          {53.590090499728426, 39.25118124239988, 18.906495771790627}});
+}
+
+// A bull-nose tool resting against a wall's side 1.00056e-7 mm deep, 5.6e-11
+// mm inside the touch tool, leaves along the wall. GJK, good to 1e-9 mm,
+// called the start free by the touch tool, so it was not taken for one
+// inside the margin, and met the wall at the start on every move the
+// braking guard checked from there: the tool stood still for 32 and 30
+// steps (states recorded from the survey below: the thin wall, seeds 1096
+// and 1344). The tests against its side are now decided in the plane
+// (cylinder_verdict in mesh_stencil.cpp), exactly, so the start lies inside
+// the margin and is searched and judged with a looser start tool.
+TEST(Liveness, ABullNoseToolARoundingInsideTheTouchToolLeavesIt) {
+  expect_leaves_the_margin(kThreeTools[2], RecordedInside{0,
+                                                          {48.30537841381571, 35.800000100056167, 6.2822606618309731},
+                                                          {0.0, 0.0, 0.0},
+                                                          {46.848416482637063, 41.94867605632102, 2.2805281435995357}});
+  expect_leaves_the_margin(kThreeTools[2],
+                           RecordedInside{0,
+                                          {42.539564223075018, 35.800000099999338, 4.9288228058186059},
+                                          {0.0, 0.0, 0.0},
+                                          {48.933388597296215, 38.235657308986134, 14.030784621291811}});
 }
 
 const char* kind_name(ToolKind k) {

@@ -244,11 +244,25 @@ bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm
   return gjk_distance_below(c, h, threshold_mm + c.margin);
 }
 
-// The same, with a flat end mill's tests decided in the plane
-// (cylinder_within) where `exact_cylinders` asks for it.
+// Whether the tool (core c and its margin) comes within threshold_mm of the
+// hull, decided in the plane (cylinder_within) where that can: the tool
+// comes within t of it where its core, margin aside, comes within t plus
+// the margin. For a bull-nose tool that decides the tests against its side
+// and its flat end, off the rims' half a millimetre, exactly, where GJK is
+// good to 1e-9 mm: a tool resting against a wall 5.6e-11 mm inside the
+// touch tool was free by GJK on the start and met by GJK on every move from
+// it, and stood still for 30 steps. Undecided for a core with no disc.
+Verdict cylinder_verdict(const ToolCore& c, const PointHull& h, double threshold_mm) {
+  ToolCore bare = c;
+  bare.margin = 0.0;
+  return cylinder_within(bare, h, threshold_mm + c.margin);
+}
+
+// The same as tool_closer_than(), decided in the plane where
+// `exact_cylinders` asks for it and it can.
 bool tool_closer_than(const ToolCore& c, const PointHull& h, double threshold_mm, bool exact_cylinders) {
   if (exact_cylinders) {
-    const Verdict v = cylinder_within(c, h, threshold_mm + c.margin);
+    const Verdict v = cylinder_verdict(c, h, threshold_mm);
     if (v != Verdict::undecided) return v == Verdict::yes;
   }
   return tool_closer_than(c, h, threshold_mm);
@@ -619,10 +633,13 @@ bool MeshStencil::closer_than(const ToolCore& c, const PointHull& h, double thre
   // iterations on average: there the seed's plane cost more than it saved
   // (the 1M relief's fixed 1 kHz steps 4-7% slower).
   if (c.a <= 0.0) return tool_closer_than(c, h, threshold_mm);
-  // A cylinder with no margin (a flat end mill) is decided in the plane,
-  // which costs less than trying a direction first.
-  if (!opt_.warm_directions || (opt_.exact_cylinders && c.margin == 0.0))
-    return tool_closer_than(c, h, threshold_mm, opt_.exact_cylinders);
+  // A cylinder core (a flat end mill, or a bull-nose tool) is decided in the
+  // plane where that can, which costs less than trying a direction first.
+  if (opt_.exact_cylinders) {
+    const Verdict v = cylinder_verdict(c, h, threshold_mm);
+    if (v != Verdict::undecided) return v == Verdict::yes;
+  }
+  if (!opt_.warm_directions || (opt_.exact_cylinders && c.margin == 0.0)) return tool_closer_than(c, h, threshold_mm);
   DirectionCache& cache = t_directions;
   if (cache.owner != id_) {
     cache.owner = id_;

@@ -66,10 +66,12 @@ struct MeshStencilOptions {
   // only so that tests can show that.
   bool recent_hits{true};
   // Decide a flat end mill's boolean tests in the plane (cylinder_within),
-  // where GJK circles the cylinder's rim. The plane's answer is exact, and
-  // GJK's is good to 1e-9 mm (some 1e-7 on a rim, or on the flat hull of a
-  // move tangent to a face), so the two part only where a distance lies that
-  // near a threshold; off only so that tests can compare the two.
+  // where GJK circles the cylinder's rim, and a bull-nose tool's where they
+  // can be (against its side and its flat end). The plane's answer is
+  // exact, and GJK's is good to 1e-9 mm (some 1e-7 on a rim, or on the flat
+  // hull of a move tangent to a face), so the two part only where a
+  // distance lies that near a threshold; off only so that tests can compare
+  // the two.
   bool exact_cylinders{true};
   // Measure a flat end mill's distances in the first-contact search's
   // advancement in closed form (cylinder_triangle_distance), exact up to
