@@ -331,6 +331,16 @@ TEST(MeshStencil, RecentHitsChangeNoAnswer) {
   expect_same_answers(off);
 }
 
+// Nor do the near lifts: lowering the end of a lifted straight move by dh
+// moves every point of it by at most dh, so what any lower lift meets comes
+// within the lift (and GJK's error) of the tool on the highest move tried,
+// and the triangles gathered for that one get the same tests as a walk's.
+TEST(MeshStencil, NearLiftsChangeNoAnswer) {
+  tmm::MeshStencilOptions off;
+  off.near_lifts = false;
+  expect_same_answers(off);
+}
+
 // The local sets, the warm directions and the recent hits are per thread:
 // two threads asking the same questions of one stencil at once get, bit for
 // bit, what one thread alone gets (each starts with no set, no directions and

@@ -17,6 +17,9 @@ constexpr double kContactEpsMm = 1e-12;
 // The bracket of the lift off a convex surface is refined to this fraction
 // of the lift.
 constexpr double kLiftRefine = 0.25;
+// The triangles gathered for a lift's bracket come this much nearer than
+// the lift itself, far above GJK's error (some 1e-7 mm on a flat hull).
+constexpr double kNearSlackMm = 1e-5;
 // How loose a conservative-advancement step's distance may be, as a
 // fraction of how far it is above the stop.
 constexpr double kAdvanceSlack = 0.5;
@@ -695,50 +698,103 @@ bool MeshStencil::recent_clear_hit(const Eigen::Vector3d& a, const Eigen::Vector
   return false;
 }
 
+// The tool (`tool`) moving a -> b against one triangle, and against a node,
+// as a swept query about what comes within threshold_mm of it tests them.
+// The end is tested on its own too: a move tangent to a face makes the
+// swept hull flat, where GJK's answer is least accurate (to ~1e-7 mm); the
+// static test is well conditioned, and the next step starts there. One walk
+// serves both: whatever the swept tool keeps clear of, the tool at the end
+// does too, so the swept culls hold for both tests.
+class MeshStencil::SweptTest {
+ public:
+  SweptTest(const MeshStencil& s, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
+            const CullAxes& axes, double threshold_mm, bool second_opinion)
+      : s_(s),
+        core_(tool.at(a)),
+        end_(tool.at(b)),
+        d_(b - a),
+        moving_(core_, d_),
+        planes_(s.opt_.plane_culls, axes, core_, d_, threshold_mm),
+        end_planes_(s.opt_.plane_culls, axes, end_, Eigen::Vector3d::Zero(), threshold_mm),
+        threshold_(threshold_mm),
+        second_opinion_(second_opinion) {}
+  double need_mm() const { return 0.5 * moving_.d_norm + threshold_; }
+  bool node_far(const BvhNode& nd, double& key) const {
+    return swept_box_far(moving_, nd.lo, nd.hi, threshold_, &key) || planes_.node_far(nd);
+  }
+  bool meets(const Triangle& t) const {
+    const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
+    if (swept_box_far(moving_, lo, hi, threshold_)) return false;
+    const TrianglePlane& own = s_.bvh_.plane_of(t);
+    // What the swept tool keeps clear of along a plane, the tool at the end
+    // does too: one plane test serves both.
+    if (planes_.triangle_far(t, own)) return false;
+    return (!box_far(end_, lo, hi, threshold_) && !end_planes_.triangle_far(t, own) &&
+            s_.closer_than(end_, hull_of(t), threshold_, t)) ||
+           (s_.closer_than(core_, swept_hull_of(t, d_), threshold_, t) &&
+            !(second_opinion_ && leaves_along_separation(core_, t, d_, threshold_)));
+  }
+
+ private:
+  const MeshStencil& s_;
+  ToolCore core_, end_;
+  Eigen::Vector3d d_;
+  MovingCore moving_;
+  PlaneCulls planes_, end_planes_;
+  double threshold_;
+  bool second_opinion_;
+};
+
 bool MeshStencil::swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
                             const CullAxes& axes, const Triangle** hit) const noexcept {
-  // The end is tested on its own too: a move tangent to a face makes the
-  // swept hull flat, where GJK's answer is least accurate (to ~1e-7 mm);
-  // the static test is well conditioned, and the next step starts there.
-  // One walk serves both: whatever the swept tool keeps clear of, the tool
-  // at the end does too, so the swept culls hold for both tests.
   // The recent hits are not tried where the caller asks which triangle was
   // met (the braking guard's check, which goes on to test that triangle):
   // the walk's first hit, and so the rest of that check, would then depend
   // on what came before.
   if (hit == nullptr && recent_clear_hit(a, b, tool)) return true;
-  const ToolCore core = tool.at(a), end = tool.at(b);
-  const double below = kContactEpsMm;
-  const Eigen::Vector3d d = b - a;
-  const MovingCore moving(core, d);
-  const double dn = moving.d_norm;
-  const PlaneCulls planes(opt_.plane_culls, axes, core, d, below);
-  const PlaneCulls end_planes(opt_.plane_culls, axes, end, Eigen::Vector3d::Zero(), below);
+  const SweptTest test(*this, a, b, tool, axes, kContactEpsMm, true);
   const Triangle* met = nullptr;
-  auto leaf = [&](const Triangle& t) {
-    const Eigen::Vector3d lo = lo_of(t), hi = hi_of(t);
-    if (swept_box_far(moving, lo, hi, below)) return false;
-    const TrianglePlane& own = bvh_.plane_of(t);
-    // What the swept tool keeps clear of along a plane, the tool at the end
-    // does too: one plane test serves both.
-    if (planes.triangle_far(t, own)) return false;
-    const bool meets =
-        (!box_far(end, lo, hi, below) && !end_planes.triangle_far(t, own) && closer_than(end, hull_of(t), below, t)) ||
-        (closer_than(core, swept_hull_of(t, d), below, t) && !leaves_along_separation(core, t, d, below));
-    if (meets) met = &t;
-    return meets;
-  };
   const bool stopped = walk(
-      0.5 * (a + b), 0.5 * dn + below,
-      [&](const BvhNode& nd, double& key) {
-        return swept_box_far(moving, nd.lo, nd.hi, below, &key) || planes.node_far(nd);
-      },
-      leaf);
+      0.5 * (a + b), test.need_mm(), [&](const BvhNode& nd, double& key) { return test.node_far(nd, key); },
+      [&](const Triangle& t) {
+        if (!test.meets(t)) return false;
+        met = &t;
+        return true;
+      });
   if (met) {
     remember_hit(recent_hits(id_), static_cast<std::uint32_t>(met - bvh_.triangles().data()));
     if (hit) *hit = met;
   }
   return stopped;
+}
+
+bool MeshStencil::gather_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
+                              const CullAxes& axes, double reach_mm, NearTriangles& out) const noexcept {
+  // Without the second opinion, which only takes hits away.
+  const SweptTest test(*this, a, b, tool, axes, reach_mm, false);
+  out.count = 0;
+  const bool overflow = walk(
+      0.5 * (a + b), test.need_mm(), [&](const BvhNode& nd, double& key) { return test.node_far(nd, key); },
+      [&](const Triangle& t) {
+        if (!test.meets(t)) return false;
+        if (out.count == NearTriangles::kCapacity) return true;
+        out.t[static_cast<std::size_t>(out.count++)] = &t;
+        return false;
+      });
+  return !overflow;
+}
+
+bool MeshStencil::swept_hit_among(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool,
+                                  const CullAxes& axes, const NearTriangles& near) const noexcept {
+  const SweptTest test(*this, a, b, tool, axes, kContactEpsMm, true);
+  for (int i = 0; i < near.count; ++i) {
+    const Triangle& t = *near.t[static_cast<std::size_t>(i)];
+    if (test.meets(t)) {
+      remember_hit(recent_hits(id_), static_cast<std::uint32_t>(&t - bvh_.triangles().data()));
+      return true;
+    }
+  }
+  return false;
 }
 
 bool MeshStencil::inside_solid(const Eigen::Vector3d& p) const noexcept {
@@ -1124,8 +1180,22 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     bool have_best = false;
     Eigen::Vector3d best = from;
     if (has_up) {
-      // swept_hit tests the end on its own as well.
-      auto clear = [&](double h) { return !swept_hit(from, x + h * up, *tools.judge, axes); };
+      // Each lift is a swept query, and most of them clear: a whole walk
+      // each, some 10 us in a ball's slowest steps at 1M triangles. Lowering
+      // the end by dh moves every point of the chord by at most dh, so what a
+      // lift of h or less can meet comes within h of the tool on the chord
+      // lifted by h: gathered once, with a margin above GJK's error, the
+      // lifts below it are tested on those triangles alone, with the same
+      // tests, so with the same answers.
+      NearTriangles near;
+      double near_mm = -1.0;  // the lift `near` holds every triangle for
+      auto clear = [&](double h) {
+        const Eigen::Vector3d end = x + h * up;
+        if (opt_.near_lifts && !(h <= near_mm))
+          near_mm = gather_near(from, end, *tools.judge, axes, h + kNearSlackMm, near) ? h : -1.0;
+        return h <= near_mm ? !swept_hit_among(from, end, *tools.judge, axes, near)
+                            : !swept_hit(from, end, *tools.judge, axes);
+      };
       const double reach = (x - from).norm();
       // First guess: over an arc that turns by the angle between the first
       // and the last contact normals, a chord of `reach` dips by its

@@ -65,6 +65,11 @@ struct MeshStencilOptions {
   // is settled without a walk. It changes no answer, only the cost; off
   // only so that tests can show that.
   bool recent_hits{true};
+  // Test the lifts of a search's end (which free its straight move from the
+  // start) on the triangles one walk gathered for the largest lift tried,
+  // instead of walking the index for each. It changes no answer, only the
+  // cost; off only so that tests can show that.
+  bool near_lifts{true};
   // Decide a flat end mill's boolean tests in the plane (cylinder_within),
   // where GJK circles the cylinder's rim, and a bull-nose tool's where they
   // can be (against its side and its flat end). The plane's answer is
@@ -145,6 +150,22 @@ class MeshStencil final : public Stencil {
   // `hit`, when given, gets the triangle met.
   bool swept_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes = {},
                  const Triangle** hit = nullptr) const noexcept;
+  // The tests of one swept query, triangle by triangle (defined with it).
+  class SweptTest;
+  // The triangles the tool moving a -> b comes within reach_mm of, into
+  // `out`: all that a swept query can meet whose swept tool lies within
+  // reach_mm, less its threshold and GJK's error, of this one's. False when
+  // there are more than it holds.
+  struct NearTriangles {
+    static constexpr int kCapacity = 256;
+    std::array<const Triangle*, kCapacity> t{};
+    int count{0};
+  };
+  bool gather_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes,
+                   double reach_mm, NearTriangles& out) const noexcept;
+  // swept_hit() for a move whose near triangles `near` holds, without a walk.
+  bool swept_hit_among(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes,
+                       const NearTriangles& near) const noexcept;
   // The tools one search uses: `judge` decides what a move meets and checks
   // the results, `advance` measures the distances that stop a move.
   struct SearchTools {
