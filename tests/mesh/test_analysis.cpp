@@ -359,19 +359,15 @@ struct RecordedStall {
 // nearer the hand along a free sweep, where a free short move would.
 void expect_leaves(const ToolShape& tool, const RecordedStall& r) {
   const OnHardPart on(r.part, tool);
-  const MachineProfile& prof = on.prof;
-  const tmm::MeshStencil& mesh = *on.mesh;
-  const VirtualToolModel& m = on.model;
-  const std::string& name = on.part.name;
   VirtualTool vt;
   vt.p_M = MachinePoint(r.p_M);
-  ASSERT_EQ(m.check_state(vt, prof.update_period_s()), Status::ok) << name;
-  ASSERT_TRUE(could_approach(mesh, r.p_M, r.hand_M)) << name;
+  ASSERT_EQ(on.model.check_state(vt, on.prof.update_period_s()), Status::ok) << on.part.name;
+  ASSERT_TRUE(could_approach(*on.mesh, r.p_M, r.hand_M)) << on.part.name;
   const MachinePoint before = vt.p_M;
-  ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << name;
-  EXPECT_GT(distance(vt.p_M, before), 1e-4) << name << " from " << r.p_M.transpose() << ": the tool stayed put";
-  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << name;
-  EXPECT_FALSE(mesh.sweep_collides(before, vt.p_M)) << name;
+  ASSERT_EQ(on.model.step(MachinePoint(r.hand_M), on.prof.update_period_s(), vt), Status::ok) << on.part.name;
+  EXPECT_GT(distance(vt.p_M, before), 1e-4) << on.part.name << " from " << r.p_M.transpose() << ": the tool stayed put";
+  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - before.v).norm()) << on.part.name;
+  EXPECT_FALSE(on.mesh->sweep_collides(before, vt.p_M)) << on.part.name;
 }
 
 // A state a survey run stood still in, inside the touch margin: the tool at
@@ -385,23 +381,19 @@ struct RecordedInside {
 // within five analysis steps, nearer the hand and penetrating nothing.
 void expect_leaves_the_margin(const ToolShape& tool, const RecordedInside& r) {
   const OnHardPart on(r.part, tool);
-  const MachineProfile& prof = on.prof;
-  const tmm::MeshStencil& mesh = *on.mesh;
-  const VirtualToolModel& m = on.model;
-  const std::string& name = on.part.name;
-  ASSERT_TRUE(mesh.collides(MachinePoint(r.p_M))) << name << ": the state must lie inside the margin";
+  ASSERT_TRUE(on.mesh->collides(MachinePoint(r.p_M))) << on.part.name << ": the state must lie inside the margin";
   VirtualTool vt;
   vt.p_M = MachinePoint(r.p_M);
   vt.step_M = MachineVec(r.step_M);
   std::vector<MachinePoint> path{vt.p_M};
   for (int k = 0; k < 5; ++k) {
-    ASSERT_EQ(m.step(MachinePoint(r.hand_M), prof.update_period_s(), vt), Status::ok) << name;
+    ASSERT_EQ(on.model.step(MachinePoint(r.hand_M), on.prof.update_period_s(), vt), Status::ok) << on.part.name;
     path.push_back(vt.p_M);
   }
   // It may slide on inside the margin (by some 1e-10 mm), but not deeper.
-  EXPECT_GT(distance(path.back(), path.front()), 0.1) << name << ": the tool stayed put";
-  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - r.p_M).norm()) << name;
-  expect_no_penetration(mesh, path, name);
+  EXPECT_GT(distance(path.back(), path.front()), 0.1) << on.part.name << ": the tool stayed put";
+  EXPECT_LT((r.hand_M - vt.p_M.v).norm(), (r.hand_M - r.p_M).norm()) << on.part.name;
+  expect_no_penetration(*on.mesh, path, on.part.name);
 }
 
 }  // namespace
