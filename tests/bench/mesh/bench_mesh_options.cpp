@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <random>
 #include <string>
@@ -90,6 +91,13 @@ std::vector<FixedStep> fixed_steps(const tmm::MeshStencil& s, const Eigen::Vecto
   return steps;
 }
 
+// The whole of `text` as a finite number in [lo, hi], or false.
+bool number_in(const char* text, double lo, double hi, double& out) {
+  char* end = nullptr;
+  out = std::strtod(text, &end);
+  return end != text && *end == '\0' && std::isfinite(out) && out >= lo && out <= hi;
+}
+
 int usage() {
   std::fprintf(stderr,
                "usage: bench_mesh_options plane_culls|local_sets|warm_directions|recent_hits|near_lifts "
@@ -103,7 +111,10 @@ int main(int argc, char** argv) {
   if (argc < 2) return usage();
   const std::string option = argv[1];
   tmm::MeshStencilOptions off;
-  if (!switch_off(option, off)) return usage();
+  if (!switch_off(option, off)) {
+    std::fprintf(stderr, "bench_mesh_options: '%s' is not an option that changes no answer\n", option.c_str());
+    return usage();
+  }
   std::string tool_name = "ball";
   int cells = 500, rounds = 12;
   double rate_hz = 1000.0;
@@ -111,17 +122,25 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--tool" && i + 1 < argc) {
       tool_name = argv[++i];
-      if (tool_name != "ball" && tool_name != "flat") return usage();
-    } else if (a == "--cells" && i + 1 < argc) {
-      cells = std::stoi(argv[++i]);
-      if (cells < 10 || cells > 2000) return usage();
-    } else if (a == "--rounds" && i + 1 < argc) {
-      rounds = std::stoi(argv[++i]);
-      if (rounds < 1 || rounds > 1000) return usage();
-    } else if (a == "--rate-hz" && i + 1 < argc) {
-      rate_hz = std::stod(argv[++i]);
-      if (!(rate_hz > 0.0 && rate_hz <= 100000.0)) return usage();
+      if (tool_name != "ball" && tool_name != "flat") {
+        std::fprintf(stderr, "bench_mesh_options: bad value '%s' for --tool\n", tool_name.c_str());
+        return usage();
+      }
+    } else if ((a == "--cells" || a == "--rounds" || a == "--rate-hz") && i + 1 < argc) {
+      const char* text = argv[++i];
+      double v = 0.0;
+      const bool ok = a == "--cells"    ? number_in(text, 10, 2000, v) && v == std::floor(v)
+                      : a == "--rounds" ? number_in(text, 1, 1000, v) && v == std::floor(v)
+                                        : number_in(text, 1e-3, 1e5, v);
+      if (!ok) {
+        std::fprintf(stderr, "bench_mesh_options: bad value '%s' for %s\n", text, a.c_str());
+        return usage();
+      }
+      if (a == "--cells") cells = static_cast<int>(v);
+      if (a == "--rounds") rounds = static_cast<int>(v);
+      if (a == "--rate-hz") rate_hz = v;
     } else {
+      std::fprintf(stderr, "bench_mesh_options: unexpected argument '%s'\n", a.c_str());
       return usage();
     }
   }
