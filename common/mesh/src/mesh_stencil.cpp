@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace telemill::mesh {
@@ -1187,12 +1188,21 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
       // lifted by h: gathered once, with a margin above GJK's error, the
       // lifts below it are tested on those triangles alone, with the same
       // tests, so with the same answers.
+      // A higher lift gathers again; one whose triangles overflow the list
+      // walks, and so does any lift as high, whose would overflow too.
       NearTriangles near;
       double near_mm = -1.0;  // the lift `near` holds every triangle for
+      double overflow_mm = opt_.near_lifts ? std::numeric_limits<double>::infinity() : 0.0;
       auto clear = [&](double h) {
         const Eigen::Vector3d end = x + h * up;
-        if (opt_.near_lifts && !(h <= near_mm))
-          near_mm = gather_near(from, end, *tools.judge, axes, h + kNearSlackMm, near) ? h : -1.0;
+        if (!(h <= near_mm) && h < overflow_mm) {
+          if (gather_near(from, end, *tools.judge, axes, h + kNearSlackMm, near)) {
+            near_mm = h;
+          } else {
+            near_mm = -1.0;
+            overflow_mm = h;
+          }
+        }
         return h <= near_mm ? !swept_hit_among(from, end, *tools.judge, axes, near)
                             : !swept_hit(from, end, *tools.judge, axes);
       };
