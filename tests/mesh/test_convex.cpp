@@ -220,6 +220,12 @@ TEST(Convex, SweptBallBoundIsALowerBoundAndTight) {
       sampled = std::min(sampled, tmm::point_core_distance(core, centre - t * d) - rho - core.margin);
     }
     const double bound = tmm::swept_ball_lower_bound(core, centre, d, rho);
+    // Asked only whether it reaches a value, the bound may stop early, and
+    // answers as the whole bound does, for values about the answer.
+    for (const double enough : {bound - 1e-3, bound - 1e-12, bound, bound + 1e-12, bound + 1e-3, sampled}) {
+      ASSERT_EQ(tmm::swept_ball_lower_bound(core, centre, d, rho, enough) >= enough, bound >= enough)
+          << "trial " << trial << ", enough " << enough;
+    }
     // The sampled minimum is within |d| / kSamples of the true one.
     const double sample_err = d.norm() / kSamples;
     worst_over = std::max(worst_over, bound - (sampled + sample_err));

@@ -85,8 +85,8 @@ bool box_far(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d
 
 // The same bound for a box (its centre and half-diagonal).
 double swept_box_lower_bound(const ToolCore& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
-                             const Eigen::Vector3d& d) {
-  return swept_ball_lower_bound(c, 0.5 * (lo + hi), d, 0.5 * (hi - lo).norm());
+                             const Eigen::Vector3d& d, double enough) {
+  return swept_ball_lower_bound(c, 0.5 * (lo + hi), d, 0.5 * (hi - lo).norm(), enough);
 }
 
 // A tool (core c) moving by d, for the swept box tests.
@@ -114,7 +114,7 @@ struct MovingCore {
   if (g2 >= reach * reach) return true;
   // Worth its cost only when the move is long against the box (compared
   // squared: this runs for every node and triangle a swept query meets).
-  return d_norm * d_norm > 4.0 * (hi - lo).squaredNorm() && swept_box_lower_bound(c, lo, hi, d) >= threshold;
+  return d_norm * d_norm > 4.0 * (hi - lo).squaredNorm() && swept_box_lower_bound(c, lo, hi, d, threshold) >= threshold;
 }
 
 // Cull tests by planes, beside the boxes. Along any unit direction n the

@@ -930,11 +930,13 @@ inline double point_core_distance(const ToolCore& c, const Eigen::Vector3d& q) {
 
 // Squared distance between segments p0 + s u and q0 + t v, s, t in [0, 1]
 // (the clamped closed form of Ericson's Real-Time Collision Detection, 5.1.9).
+// `s_at`, when given, gets the s of the closest pair.
 inline double segment_segment_distance2(const Eigen::Vector3d& p0, const Eigen::Vector3d& u, const Eigen::Vector3d& q0,
-                                        const Eigen::Vector3d& v) {
+                                        const Eigen::Vector3d& v, double* s_at = nullptr) {
   const Eigen::Vector3d r = p0 - q0;
   const double a = u.squaredNorm(), e = v.squaredNorm(), f = v.dot(r);
   double sc = 0.0, tc = 0.0;
+  if (s_at) *s_at = 0.0;
   if (a <= 1e-30 && e <= 1e-30) return r.squaredNorm();
   if (a <= 1e-30) {
     tc = std::clamp(f / e, 0.0, 1.0);
@@ -955,6 +957,7 @@ inline double segment_segment_distance2(const Eigen::Vector3d& p0, const Eigen::
       }
     }
   }
+  if (s_at) *s_at = sc;
   return (p0 + sc * u - (q0 + tc * v)).squaredNorm();
 }
 
@@ -970,16 +973,31 @@ inline double segment_segment_distance2(const Eigen::Vector3d& p0, const Eigen::
 // that holds a minimiser and an evaluated point, so the minimum is within
 // |d| w of the best value seen (the function is |d|-Lipschitz in t), and
 // that much is subtracted.
+//
+// The search costs fourteen distances, and seven in ten of the boxes a flat
+// end mill's braking sweeps ask about on the 1M relief are culled by none of
+// these bounds. A caller that only asks whether the bound reaches `enough`
+// gets the same answer from two closed forms first, where they settle it:
+// - every point of a cylinder core lies within its radius of its axis, so
+//   the stick's distance to the axis, less the radius, is a bound too
+//   (exact beside the cylinder, loose above and below its disc);
+// - the distance at the stick's point nearest the axis is one the search's
+//   best value cannot exceed (it is one of the points it takes), so where
+//   that point already falls short, so would the search.
+inline constexpr double kSweptBallBracket = 0.008130618755783;  // 0.618^10, the bracket the search ends with
+
 inline double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& centre, const Eigen::Vector3d& d,
-                                     double rho) {
-  if (c.a == 0.0) {
-    const Eigen::Vector3d axis0(c.axis_xy.x(), c.axis_xy.y(), c.z0);
-    const double d2 = segment_segment_distance2(centre, -d, axis0, Eigen::Vector3d(0.0, 0.0, c.z1 - c.z0));
-    return std::sqrt(d2) - rho - c.margin;
-  }
+                                     double rho, double enough = std::numeric_limits<double>::infinity()) {
+  const Eigen::Vector3d axis0(c.axis_xy.x(), c.axis_xy.y(), c.z0);
+  double t_axis = 0.0;
+  const double axis_d2 = segment_segment_distance2(centre, -d, axis0, Eigen::Vector3d(0.0, 0.0, c.z1 - c.z0), &t_axis);
+  const double by_axis = std::sqrt(axis_d2) - c.a - rho - c.margin;
+  if (c.a == 0.0 || by_axis >= enough) return by_axis;
+  const double slack = kSweptBallBracket * d.norm() + rho + c.margin;
+  const double f_axis = point_core_distance(c, centre - t_axis * d);
+  if (std::isfinite(enough) && f_axis - slack < enough) return by_axis;
   constexpr double kInvPhi = 0.6180339887498949;
   constexpr int kIterations = 10;
-  constexpr double kBracket = 0.008130618755783;  // kInvPhi^10
   auto f = [&](double t) { return point_core_distance(c, centre - t * d); };
   double lo = 0.0, hi = 1.0;
   double t1 = hi - kInvPhi * (hi - lo), t2 = lo + kInvPhi * (hi - lo);
@@ -999,8 +1017,8 @@ inline double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& c
       f2 = f(t2);
     }
   }
-  const double best = std::min({f1, f2, f(0.0), f(1.0)});
-  return best - kBracket * d.norm() - rho - c.margin;
+  const double best = std::min({f1, f2, f(0.0), f(1.0), f_axis});
+  return std::max(by_axis, best - slack);
 }
 
 }  // namespace telemill::mesh
