@@ -1,7 +1,7 @@
 // Percentile harness (not a test: the machine is shared, so it prints
 // measurements and asserts nothing).
 //
-//   bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N] [--tool ball|flat] [--rate-hz F]
+//   bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N] [--tool ball|flat] [--rate-hz F] [--rounds R]
 //
 // For each part (a wavy relief of about 10k, 100k and 1M triangles) and tool
 // (ball and flat end mill, 1.5 mm radius, 30 mm long):
@@ -15,6 +15,10 @@
 //   - a plain FCL nearest-distance query (capsule or cylinder against the
 //     same part as BVHModel<OBBRSS>) at the same tool positions;
 //   - the ratio of the two medians.
+// With --rounds R both workloads run R times over, the same steps each time,
+// and each step's least time is reported as well: on a shared machine the
+// single pass's tail holds whatever else the machine ran then, and the best
+// of R what the step itself costs.
 // Then the load of the 1M-triangle part from a binary STL through the scene
 // loader (read, weld, validate, build the index): wall time and resident
 // memory.
@@ -25,6 +29,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -96,7 +101,7 @@ std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fcl_model(const tmm::TriangleMesh& 
   return model;
 }
 
-void run_part(int cells, const MachineProfile& prof, double period_s, int steps, bool with_fcl,
+void run_part(int cells, const MachineProfile& prof, double period_s, int steps, int rounds, bool with_fcl,
               const std::string& only_tool) {
   const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
   const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
@@ -115,34 +120,44 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
         std::make_shared<tmm::MeshStencil>(std::vector<tmm::TriangleMesh>{mesh}, tool, base.z(), "relief");
     const double build_s = std::chrono::duration<double>(Clock::now() - t0).count();
     const VirtualToolModel model(prof, stencil, ContactModel::sliding);
-    VirtualTool vt;
-    vt.p_M = MachinePoint(Eigen::Vector3d(base + Eigen::Vector3d(0, 0, 16)));
-    std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    Eigen::Vector3d haptic = vt.p_M.v, goal = haptic;
-    std::vector<double> step_us;
+    std::vector<double> step_us, wander_best_us;
     std::vector<MachinePoint> poses;
     int contacts = 0;
     int motionless = 0;
     Digest wander_digest, fixed_digest;
-    for (int k = 0; k < steps + 200; ++k) {
-      if (k % 60 == 0) goal = base + Eigen::Vector3d(-20 + 40 * u(rng), -20 + 40 * u(rng), 2.0 + 5.0 * u(rng));
-      const Eigen::Vector3d d = goal - haptic;
-      if (d.norm() > 1e-9) haptic += d * (std::min(d.norm(), 0.5) / d.norm());
-      const Eigen::Vector3d before = vt.p_M.v;
-      const auto s0 = Clock::now();
-      const Status st = model.step(MachinePoint(haptic), period_s, vt);
-      const double us = std::chrono::duration<double, std::micro>(Clock::now() - s0).count();
-      if (st != Status::ok) {
-        std::printf("  step %d failed: %s\n", k, std::string(to_string(st)).c_str());
-        break;
-      }
-      if (k >= 200) {  // warm-up
-        step_us.push_back(us);
-        poses.push_back(vt.p_M);
-        wander_digest.add(vt.p_M);
-        contacts += vt.has(kCollision);
-        motionless += vt.p_M.v == before && (haptic - before).norm() > 0.5;
+    // The wander takes the same path in every round (the answers do not
+    // depend on what the caches hold), so with --rounds each of its steps
+    // keeps its best time too.
+    for (int round = 0; round < rounds; ++round) {
+      VirtualTool vt;
+      vt.p_M = MachinePoint(Eigen::Vector3d(base + Eigen::Vector3d(0, 0, 16)));
+      std::mt19937 rng(7);
+      Eigen::Vector3d haptic = vt.p_M.v, goal = haptic;
+      for (int k = 0; k < steps + 200; ++k) {
+        if (k % 60 == 0) goal = base + Eigen::Vector3d(-20 + 40 * u(rng), -20 + 40 * u(rng), 2.0 + 5.0 * u(rng));
+        const Eigen::Vector3d d = goal - haptic;
+        if (d.norm() > 1e-9) haptic += d * (std::min(d.norm(), 0.5) / d.norm());
+        const Eigen::Vector3d before = vt.p_M.v;
+        const auto s0 = Clock::now();
+        const Status st = model.step(MachinePoint(haptic), period_s, vt);
+        const double us = std::chrono::duration<double, std::micro>(Clock::now() - s0).count();
+        if (st != Status::ok) {
+          std::printf("  step %d failed: %s\n", k, std::string(to_string(st)).c_str());
+          break;
+        }
+        if (k < 200) continue;  // warm-up
+        const auto i = static_cast<std::size_t>(k - 200);
+        if (round == 0) {
+          step_us.push_back(us);
+          wander_best_us.push_back(us);
+          poses.push_back(vt.p_M);
+          wander_digest.add(vt.p_M);
+          contacts += vt.has(kCollision);
+          motionless += vt.p_M.v == before && (haptic - before).norm() > 0.5;
+        } else if (i < wander_best_us.size()) {
+          wander_best_us[i] = std::min(wander_best_us[i], us);
+        }
       }
     }
     // The same steps from fixed states: the tool resting on the surface
@@ -151,37 +166,58 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
     // 0.3 mm into the part. Every build of the code times the same inputs,
     // which the wandering run above cannot promise (its path depends on
     // every answer before).
+    // With --rounds R the fixed steps run R times over, one after the other
+    // (each step's inputs, and the walk that finds its start, made again),
+    // and each step keeps its best time: what the steps cost when the shared
+    // machine's other work left them alone. The first round alone is the
+    // single pass the other lines report, and gives the digest.
     {
-      std::mt19937 frng(11);
-      std::vector<double> fixed_us;
+      std::vector<double> fixed_us, best_us;
       const double max_step = prof.max_speed_mm_s().x() * period_s;
       const int fixed_n = std::max(200, steps / 2);
-      for (int k = 0; k < fixed_n; ++k) {
-        const double x = base.x() - 20 + 40 * u(frng), y = base.y() - 20 + 40 * u(frng);
-        double lo = base.z(), hi = base.z() + 14.0;
-        for (int it = 0; it < 50; ++it) {
-          const double z = 0.5 * (lo + hi);
-          (stencil->collides(MachinePoint(x, y, z)) ? lo : hi) = z;
-        }
-        VirtualTool st;
-        st.p_M = MachinePoint(x, y, hi + 1e-5);
-        const double ang = 6.283185307179586 * u(frng);
-        const Eigen::Vector3d dir(std::cos(ang), std::sin(ang), 0.0);
-        st.step_M = MachineVec(Eigen::Vector3d(dir * (0.5 * max_step * u(frng))));
-        const MachinePoint target(Eigen::Vector3d(st.p_M.v + dir * 0.5 + Eigen::Vector3d(0, 0, -0.3)));
-        const auto s0 = Clock::now();
-        const Status st_status = model.step(target, period_s, st);
-        fixed_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
-        fixed_digest.add(st.p_M);
-        if (st_status != Status::ok) {
-          std::printf("  fixed step %d failed: %s\n", k, std::string(to_string(st_status)).c_str());
-          break;
+      for (int round = 0; round < rounds; ++round) {
+        std::mt19937 frng(11);
+        for (int k = 0; k < fixed_n; ++k) {
+          const double x = base.x() - 20 + 40 * u(frng), y = base.y() - 20 + 40 * u(frng);
+          double lo = base.z(), hi = base.z() + 14.0;
+          for (int it = 0; it < 50; ++it) {
+            const double z = 0.5 * (lo + hi);
+            (stencil->collides(MachinePoint(x, y, z)) ? lo : hi) = z;
+          }
+          VirtualTool st;
+          st.p_M = MachinePoint(x, y, hi + 1e-5);
+          const double ang = 6.283185307179586 * u(frng);
+          const Eigen::Vector3d dir(std::cos(ang), std::sin(ang), 0.0);
+          st.step_M = MachineVec(Eigen::Vector3d(dir * (0.5 * max_step * u(frng))));
+          const MachinePoint target(Eigen::Vector3d(st.p_M.v + dir * 0.5 + Eigen::Vector3d(0, 0, -0.3)));
+          const auto s0 = Clock::now();
+          const Status st_status = model.step(target, period_s, st);
+          const double us = std::chrono::duration<double, std::micro>(Clock::now() - s0).count();
+          if (st_status != Status::ok) {
+            std::printf("  fixed step %d failed: %s\n", k, std::string(to_string(st_status)).c_str());
+            break;
+          }
+          if (round == 0) {
+            fixed_us.push_back(us);
+            best_us.push_back(us);
+            fixed_digest.add(st.p_M);
+          } else if (static_cast<std::size_t>(k) < best_us.size()) {
+            best_us[static_cast<std::size_t>(k)] = std::min(best_us[static_cast<std::size_t>(k)], us);
+          }
         }
       }
+      const char* name = tool.kind == ToolKind::ball ? "ball" : "flat";
       const Stats f = stats(fixed_us);
       std::printf(
           "%9zu triangles  %-4s  fixed contact steps: median %8.1f us  p99 %8.1f us  max %8.1f us  (%zu steps)\n",
-          mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", f.median_us, f.p99_us, f.max_us, fixed_us.size());
+          mesh.size(), name, f.median_us, f.p99_us, f.max_us, fixed_us.size());
+      if (rounds > 1) {
+        const Stats b = stats(best_us);
+        std::printf(
+            "%9zu triangles  %-4s  fixed, best of %d:  median %8.1f us  p99 %8.1f us  max %8.1f us  (each step's "
+            "least time in %d rounds)\n",
+            mesh.size(), name, rounds, b.median_us, b.p99_us, b.max_us, rounds);
+      }
     }
     const Stats s = stats(step_us);
     std::printf(
@@ -189,6 +225,11 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
         "contact, %d motionless with the hand away; stencil build %.2f s)\n",
         mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", s.median_us, s.p99_us, s.max_us,
         static_cast<int>(step_us.size()), contacts, motionless, build_s);
+    if (rounds > 1) {
+      const Stats b = stats(wander_best_us);
+      std::printf("%9zu triangles  %-4s  wander, best of %d: median %8.1f us  p99 %8.1f us  max %8.1f us\n",
+                  mesh.size(), tool.kind == ToolKind::ball ? "ball" : "flat", rounds, b.median_us, b.p99_us, b.max_us);
+    }
     std::printf("%9zu triangles  %-4s  answers digest: wander %016llx  fixed %016llx\n", mesh.size(),
                 tool.kind == ToolKind::ball ? "ball" : "flat", static_cast<unsigned long long>(wander_digest.h),
                 static_cast<unsigned long long>(fixed_digest.h));
@@ -253,6 +294,7 @@ void load_time(const MachineProfile& prof, int cells) {
 int main(int argc, char** argv) {
   bool quick = false, with_fcl = true, with_load = true;
   double rate_hz = 0.0;
+  int rounds = 1;
   std::vector<int> parts{50, 158, 500};
   std::string tool;
   for (int i = 1; i < argc; ++i) {
@@ -273,10 +315,18 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bench_mesh: --rate-hz must be in (0, 100000], got %s\n", argv[i]);
         return 2;
       }
+    } else if (a == "--rounds" && i + 1 < argc) {
+      const std::string v = argv[++i];
+      rounds = std::atoi(v.c_str());
+      if (rounds < 1 || rounds > 100 || v.find_first_not_of("0123456789") != std::string::npos) {
+        std::fprintf(stderr, "bench_mesh: --rounds must be a whole number in [1, 100], got %s\n", v.c_str());
+        return 2;
+      }
     } else {
       std::fprintf(stderr,
                    "usage: bench_mesh [--quick] [--no-fcl] [--no-load] [--cells N (relief N x N x 4 "
-                   "triangles)] [--tool ball|flat] [--rate-hz F (analysis rate; default the profile's)]\n");
+                   "triangles)] [--tool ball|flat] [--rate-hz F (analysis rate; default the profile's)] "
+                   "[--rounds R (fixed steps R times over, each step's best kept)]\n");
       return 2;
     }
   }
@@ -286,6 +336,6 @@ int main(int argc, char** argv) {
               prof.max_speed_mm_s().x(), 1.0 / period_s);
   if (with_load) load_time(prof, 500);
   const int steps = quick ? 500 : 3000;
-  for (int cells : parts) run_part(cells, prof, period_s, steps, with_fcl, tool);
+  for (int cells : parts) run_part(cells, prof, period_s, steps, rounds, with_fcl, tool);
   return 0;
 }
