@@ -1084,6 +1084,19 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
   // with a margin, but GJK near flat (tangent) configurations is only good
   // to ~1e-7 mm, and refusing a start that close would freeze the tool.
   if (from.z() < plane_z_mm_ - kTouchMm) return Status::infeasible;
+  // A target the straight move reaches freely is the answer, by the test
+  // sweep_collides() makes. The search below judges with the stricter
+  // verification tool, and a move that passes the surface between the two
+  // margins (a flat end mill rising off a rim it touches) would be refused
+  // there, leaving the tool where it was. It comes before the start's own
+  // check, which only picks the search's tools: a start that overlaps even
+  // the loosest start tool (1e-5 mm inside the real one) meets something on
+  // every move from it, far beyond GJK's error, so that check would refuse
+  // no move this one lets through.
+  if (target.z() >= plane_z_mm_ - kTouchMm && !swept_hit(from, target, touch_tool_)) {
+    out_M = target_M;
+    return Status::ok;
+  }
   // A start that collides() accepts may still lie inside the verification
   // margin: a step the analysis takes off the verified chord (a braking step,
   // a velocity change the acceleration limit scaled) is checked by
@@ -1100,15 +1113,6 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
     } else {
       return Status::infeasible;
     }
-  }
-  // A target the straight move reaches freely is the answer, by the test
-  // sweep_collides() makes. The search below judges with the stricter
-  // verification tool, and a move that passes the surface between the two
-  // margins (a flat end mill rising off a rim it touches) would be refused
-  // there, leaving the tool where it was.
-  if (target.z() >= plane_z_mm_ - kTouchMm && !swept_hit(from, target, touch_tool_)) {
-    out_M = target_M;
-    return Status::ok;
   }
   Eigen::Vector3d x = from;
   Eigen::Vector3d goal = target;
