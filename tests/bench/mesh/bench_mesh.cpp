@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "relief_workload.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/scene_file.hpp"
@@ -81,14 +82,6 @@ Stats stats(std::vector<double> v) {
   return {v[v.size() / 2], v[std::min(v.size() - 1, v.size() * 99 / 100)], v.back()};
 }
 
-tmm::TriangleMesh relief(int cells, const Eigen::Vector3d& base) {
-  auto m = tmm::heightfield_solid(-25, 25, -25, 25, cells, cells, 0.0, [](double x, double y) {
-    return 6.0 + 1.5 * std::sin(0.35 * x) * std::cos(0.27 * y) + 0.8 * std::sin(0.9 * x + 0.4 * y);
-  });
-  for (auto& v : m.vertices) v += base;
-  return m;
-}
-
 std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fcl_model(const tmm::TriangleMesh& m) {
   auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
   std::vector<fcl::Vector3d> v(m.vertices.begin(), m.vertices.end());
@@ -105,7 +98,7 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
               const std::string& only_tool) {
   const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
   const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
-  const auto mesh = relief(cells, base);
+  const auto mesh = bench::relief(cells, base);
   std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fmodel;
   double fcl_build_s = 0.0;
   if (with_fcl) {
@@ -178,20 +171,12 @@ void run_part(int cells, const MachineProfile& prof, double period_s, int steps,
       for (int round = 0; round < rounds; ++round) {
         std::mt19937 frng(11);
         for (int k = 0; k < fixed_n; ++k) {
-          const double x = base.x() - 20 + 40 * u(frng), y = base.y() - 20 + 40 * u(frng);
-          double lo = base.z(), hi = base.z() + 14.0;
-          for (int it = 0; it < 50; ++it) {
-            const double z = 0.5 * (lo + hi);
-            (stencil->collides(MachinePoint(x, y, z)) ? lo : hi) = z;
-          }
-          VirtualTool st;
-          st.p_M = MachinePoint(x, y, hi + 1e-5);
-          const double ang = 6.283185307179586 * u(frng);
-          const Eigen::Vector3d dir(std::cos(ang), std::sin(ang), 0.0);
-          st.step_M = MachineVec(Eigen::Vector3d(dir * (0.5 * max_step * u(frng))));
-          const MachinePoint target(Eigen::Vector3d(st.p_M.v + dir * 0.5 + Eigen::Vector3d(0, 0, -0.3)));
+          // Drawn just before it is timed: the bisection leaves the local
+          // set where the step starts, as a trajectory's last step would.
+          const bench::FixedStep f = bench::draw_fixed_step(*stencil, base, max_step, frng);
+          VirtualTool st = f.start;
           const auto s0 = Clock::now();
-          const Status st_status = model.step(target, period_s, st);
+          const Status st_status = model.step(f.target, period_s, st);
           const double us = std::chrono::duration<double, std::micro>(Clock::now() - s0).count();
           if (st_status != Status::ok) {
             std::printf("  fixed step %d failed: %s\n", k, std::string(to_string(st_status)).c_str());
@@ -273,7 +258,7 @@ void load_time(const MachineProfile& prof, int cells) {
   std::filesystem::create_directories(dir);
   const auto file = dir / "relief.stl";
   {
-    const auto m = relief(cells, Eigen::Vector3d::Zero());
+    const auto m = bench::relief(cells, Eigen::Vector3d::Zero());
     tmm::write_binary_stl(m, file);
   }
   const double rss0 = rss_mib();

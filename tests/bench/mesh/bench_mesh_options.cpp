@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "relief_workload.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
@@ -61,33 +62,12 @@ bool switch_off(const std::string& name, tmm::MeshStencilOptions& o) {
   return true;
 }
 
-struct FixedStep {
-  VirtualTool start;
-  MachinePoint target;
-};
-
-// The fixed contact steps of bench_mesh: the tool resting on the surface at
-// random points, moving at a random speed up to half the limit, the hand
-// 0.5 mm away sideways and 0.3 mm into the part.
-std::vector<FixedStep> fixed_steps(const tmm::MeshStencil& s, const Eigen::Vector3d& base, double max_step_mm) {
+// bench_mesh's fixed contact steps, all drawn first: both stencils time
+// the same inputs.
+std::vector<bench::FixedStep> fixed_steps(const tmm::MeshStencil& s, const Eigen::Vector3d& base, double max_step_mm) {
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<FixedStep> steps;
-  for (int k = 0; k < 1500; ++k) {
-    const double x = base.x() - 20 + 40 * u(rng), y = base.y() - 20 + 40 * u(rng);
-    double lo = base.z(), hi = base.z() + 14.0;
-    for (int it = 0; it < 50; ++it) {
-      const double z = 0.5 * (lo + hi);
-      (s.collides(MachinePoint(x, y, z)) ? lo : hi) = z;
-    }
-    FixedStep f;
-    f.start.p_M = MachinePoint(x, y, hi + 1e-5);
-    const double ang = 6.283185307179586 * u(rng);
-    const Eigen::Vector3d dir(std::cos(ang), std::sin(ang), 0.0);
-    f.start.step_M = MachineVec(Eigen::Vector3d(dir * (0.5 * max_step_mm * u(rng))));
-    f.target = MachinePoint(Eigen::Vector3d(f.start.p_M.v + dir * 0.5 + Eigen::Vector3d(0, 0, -0.3)));
-    steps.push_back(f);
-  }
+  std::vector<bench::FixedStep> steps;
+  for (int k = 0; k < 1500; ++k) steps.push_back(bench::draw_fixed_step(s, base, max_step_mm, rng));
   return steps;
 }
 
@@ -148,16 +128,13 @@ int main(int argc, char** argv) {
   const double period_s = 1.0 / rate_hz;
   const Eigen::Vector3d mid = 0.5 * (prof.envelope_min_M().v + prof.envelope_max_M().v);
   const Eigen::Vector3d base(mid.x(), mid.y(), prof.envelope_min_M().z() + 2.0);
-  auto mesh = tmm::heightfield_solid(-25, 25, -25, 25, cells, cells, 0.0, [](double x, double y) {
-    return 6.0 + 1.5 * std::sin(0.35 * x) * std::cos(0.27 * y) + 0.8 * std::sin(0.9 * x + 0.4 * y);
-  });
-  for (auto& v : mesh.vertices) v += base;
+  const auto mesh = bench::relief(cells, base);
   const ToolShape tool{tool_name == "ball" ? ToolKind::ball : ToolKind::flat, 1.5, 0.0, 30.0};
   const std::vector<tmm::TriangleMesh> bodies{mesh};
   const auto without = std::make_shared<tmm::MeshStencil>(bodies, tool, base.z(), "relief", off);
   const auto with = std::make_shared<tmm::MeshStencil>(bodies, tool, base.z(), "relief");
   const VirtualToolModel model_off(prof, without, ContactModel::sliding), model_on(prof, with, ContactModel::sliding);
-  const std::vector<FixedStep> steps = fixed_steps(*with, base, prof.max_speed_mm_s().x() * period_s);
+  const std::vector<bench::FixedStep> steps = fixed_steps(*with, base, prof.max_speed_mm_s().x() * period_s);
   const std::size_t n = steps.size();
 
   std::vector<double> all_off, all_on, best_off(n, 1e300), best_on(n, 1e300);
