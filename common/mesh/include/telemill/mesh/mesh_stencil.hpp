@@ -158,7 +158,7 @@ class MeshStencil final : public Stencil {
   // there are more than it holds.
   struct NearTriangles {
     static constexpr int kCapacity = 256;
-    std::array<const Triangle*, kCapacity> t{};
+    std::array<const Triangle*, kCapacity> t;  // only [0, count) is ever read: not cleared in the loop
     int count{0};
   };
   bool gather_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const ToolModel& tool, const CullAxes& axes,
