@@ -984,21 +984,20 @@ inline double segment_segment_distance2(const Eigen::Vector3d& p0, const Eigen::
 // - the distance at the stick's point nearest the axis is one the search's
 //   best value cannot exceed (it is one of the points it takes), so where
 //   that point already falls short, so would the search.
-inline constexpr double kSweptBallBracket = 0.008130618755783;  // 0.618^10, the bracket the search ends with
-
 inline double swept_ball_lower_bound(const ToolCore& c, const Eigen::Vector3d& centre, const Eigen::Vector3d& d,
                                      double rho, double enough = std::numeric_limits<double>::infinity()) {
+  constexpr double kInvPhi = 0.6180339887498949;
+  constexpr int kIterations = 10;
+  constexpr double kBracket = 0.008130618755783;  // kInvPhi^10
   const Eigen::Vector3d axis0(c.axis_xy.x(), c.axis_xy.y(), c.z0);
   double t_axis = 0.0;
   const double axis_d2 = segment_segment_distance2(centre, -d, axis0, Eigen::Vector3d(0.0, 0.0, c.z1 - c.z0), &t_axis);
   const double by_axis = std::sqrt(axis_d2) - c.a - rho - c.margin;
   if (c.a == 0.0 || by_axis >= enough) return by_axis;
-  const double slack = kSweptBallBracket * d.norm() + rho + c.margin;
-  const double f_axis = point_core_distance(c, centre - t_axis * d);
-  if (std::isfinite(enough) && f_axis - slack < enough) return by_axis;
-  constexpr double kInvPhi = 0.6180339887498949;
-  constexpr int kIterations = 10;
   auto f = [&](double t) { return point_core_distance(c, centre - t * d); };
+  const double slack = kBracket * d.norm() + rho + c.margin;
+  const double f_axis = f(t_axis);
+  if (std::isfinite(enough) && f_axis - slack < enough) return by_axis;
   double lo = 0.0, hi = 1.0;
   double t1 = hi - kInvPhi * (hi - lo), t2 = lo + kInvPhi * (hi - lo);
   double f1 = f(t1), f2 = f(t2);
