@@ -305,16 +305,34 @@ TEST(LinkRedundancy, HistoryKeepsLastNAndResetsOnSession) {
   EXPECT_EQ(h.session(), 2u);
 }
 
+constexpr Origin kW{};  // the one writer of the single-writer cases
+
 TEST(LinkRedundancy, FilterDeliversEachSequenceOnceAndCountsGaps) {
   SequenceFilter f;
   std::uint64_t missing = 0;
-  EXPECT_EQ(f.accept(1, 5, missing), SequenceFilter::Verdict::deliver);
-  EXPECT_EQ(f.accept(1, 5, missing), SequenceFilter::Verdict::duplicate);
-  EXPECT_EQ(f.accept(1, 4, missing), SequenceFilter::Verdict::duplicate);
-  EXPECT_EQ(f.accept(1, 9, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(f.accept(kW, 1, 5, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(f.accept(kW, 1, 5, missing), SequenceFilter::Verdict::duplicate);
+  EXPECT_EQ(f.accept(kW, 1, 4, missing), SequenceFilter::Verdict::duplicate);
+  EXPECT_EQ(f.accept(kW, 1, 9, missing), SequenceFilter::Verdict::deliver);
   EXPECT_EQ(missing, 3u);
-  EXPECT_EQ(f.accept(2, 0, missing), SequenceFilter::Verdict::deliver);    // new session
-  EXPECT_EQ(f.accept(1, 9, missing), SequenceFilter::Verdict::duplicate);  // late sample of the old one
+  EXPECT_EQ(f.accept(kW, 2, 0, missing), SequenceFilter::Verdict::deliver);    // new session
+  EXPECT_EQ(f.accept(kW, 1, 9, missing), SequenceFilter::Verdict::duplicate);  // late sample of the old one
+}
+
+// A stranger writing the live session id far ahead has a filter slot of its
+// own: the live writer's next points are still delivered, with no gap.
+TEST(LinkRedundancy, AForeignWriterCannotPoisonTheLiveStreamsFilter) {
+  SequenceFilter f;
+  Origin live;
+  live.guid[0] = 1;
+  Origin stranger;
+  stranger.guid[0] = 2;
+  std::uint64_t missing = 0;
+  for (std::uint64_t s = 1; s <= 5; ++s) ASSERT_EQ(f.accept(live, 7, s, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(f.accept(stranger, 7, 1005, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(f.accept(live, 7, 6, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(missing, 0u);
+  EXPECT_EQ(f.accept(live, 7, 6, missing), SequenceFilter::Verdict::duplicate);
 }
 
 // Redundancy against the loss model itself: N-1 consecutive losses lose nothing.
@@ -338,7 +356,7 @@ TEST(LinkRedundancy, NMinusOneConsecutiveLossesLoseNothing) {
       if (m.next(MonoTime{static_cast<std::int64_t>(s)}).drop) continue;
       for (std::size_t i = 0; i < h.size(); ++i) {
         std::uint64_t missing = 0;
-        if (f.accept(1, h.at(i).sequence, missing) == SequenceFilter::Verdict::deliver) {
+        if (f.accept(kW, 1, h.at(i).sequence, missing) == SequenceFilter::Verdict::deliver) {
           EXPECT_EQ(h.at(i).sequence, expect);
           expect = h.at(i).sequence + 1;
           ++delivered;

@@ -39,6 +39,8 @@ std::string_view to_string(Reason r) {
     case Reason::bad_command: return "bad command";
     case Reason::wrong_state: return "wrong state for command";
     case Reason::playout_overflow: return "playout buffer full";
+    case Reason::inside_stencil: return "move enters the part (machine guard)";
+    case Reason::foreign_writer: return "from a writer that does not own the session";
     case Reason::count_: break;
   }
   return "unknown";

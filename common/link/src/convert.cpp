@@ -114,6 +114,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
   out.spindle_rpm(st.spindle_rpm);
   out.spindle_on(st.spindle_on);
   out.coolant_on(st.coolant_on);
+  out.at_rest(st.at_rest);
   auto& c = out.counters();
   c.received(st.counters.received);
   c.executed(st.counters.executed);
@@ -152,6 +153,7 @@ WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t exp
   st.spindle_rpm = in.spindle_rpm();
   st.spindle_on = in.spindle_on();
   st.coolant_on = in.coolant_on();
+  st.at_rest = in.at_rest();
   const auto& c = in.counters();
   st.counters.received = c.received();
   st.counters.executed = c.executed();

@@ -16,6 +16,15 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 
+// The writer of a sample as DDS delivered it (not from the payload).
+Origin origin_of(const dds::SampleInfo& info) noexcept {
+  Origin o;
+  const auto& g = info.sample_identity.writer_guid();
+  for (std::size_t i = 0; i < 12; ++i) o.guid[i] = g.guidPrefix.value[i];
+  for (std::size_t i = 0; i < 4; ++i) o.guid[12 + i] = g.entityId.value[i];
+  return o;
+}
+
 // Setpoints and commands from the station, validated, expanded from the
 // redundancy history and de-duplicated before the inbox sees them.
 class MachineReaders final : public dds::DataReaderListener {
@@ -50,17 +59,19 @@ class MachineReaders final : public dds::DataReaderListener {
         continue;
       }
       LinkCounters::inc(c_.batches_received);
+      const Origin writer = origin_of(info);
       const std::size_t n = batch_.count();
       for (std::size_t i = 0; i < n; ++i) {
         const auto& p = batch_.history()[i];
         std::uint64_t missing = 0;
-        if (filter_.accept(batch_.session_id(), p.seq_no(), missing) == SequenceFilter::Verdict::duplicate) {
+        if (filter_.accept(writer, batch_.session_id(), p.seq_no(), missing) == SequenceFilter::Verdict::duplicate) {
           LinkCounters::inc(c_.setpoints_duplicate);
           continue;
         }
         if (missing > 0) LinkCounters::inc(c_.setpoints_missing, missing);
         Setpoint sp;
         (void)from_wire(p, batch_.machine_id(), batch_.session_id(), sp);  // checked by check_batch
+        sp.origin = writer;
         const bool recovered = i + 1 < n;
         if (recovered) LinkCounters::inc(c_.setpoints_recovered);
         LinkCounters::inc(c_.setpoints_delivered);
@@ -84,6 +95,7 @@ class MachineReaders final : public dds::DataReaderListener {
         continue;
       }
       LinkCounters::inc(c_.commands_received);
+      c.origin = origin_of(info);
       inbox_.on_command(c, MonoTime{steady_ns()});
     }
   }

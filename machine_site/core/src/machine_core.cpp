@@ -66,6 +66,10 @@ void MachineCore::on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept {
   if (!setpoint_rx_.try_push(RxSetpoint{sp, rx_time})) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void MachineCore::on_setpoint_refused(const Setpoint& sp, Reason why, MonoTime rx_time) noexcept {
+  if (!setpoint_rx_.try_push(RxSetpoint{sp, rx_time, why})) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
+}
+
 void MachineCore::on_command(const Command& cmd, MonoTime rx_time) noexcept {
   if (!command_rx_.try_push(RxCommand{cmd, rx_time})) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
 }
@@ -113,14 +117,17 @@ Status MachineCore::step(MonoTime now) noexcept {
 
   // 2. Peer liveliness.
   const bool alive = peer_alive_.load(std::memory_order_acquire);
-  if (!alive && peer_was_alive_ && state_ == MachineState::running) enter_hold(Reason::link_lost, now);
+  if (!alive && peer_was_alive_) {
+    if (state_ == MachineState::running) enter_hold(Reason::link_lost, now);
+    has_controller_ = false;
+  }
   peer_was_alive_ = alive;
 
   // 3. Commands first (an e-stop must not wait behind setpoints), then setpoints.
   RxCommand rc;
   for (std::size_t n = 0; n < kCommandInbox && command_rx_.try_pop(rc); ++n) handle_command(rc.cmd, now);
   RxSetpoint rsp;
-  for (std::size_t n = 0; n < kSetpointInbox && setpoint_rx_.try_pop(rsp); ++n) handle_setpoint(rsp.sp, rsp.rx, now);
+  for (std::size_t n = 0; n < kSetpointInbox && setpoint_rx_.try_pop(rsp); ++n) handle_setpoint(rsp, now);
 
   // 4. The path one servo period ahead: the step generator spreads the steps
   // over (now, now + T].
@@ -202,13 +209,36 @@ bool MachineCore::accepts_fresh_stream() const noexcept {
   return state_ == MachineState::ready || (state_ == MachineState::hold && at_rest());
 }
 
-void MachineCore::handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now) noexcept {
+bool MachineCore::may_drive(const Origin& o) const noexcept {
+  // A running session belongs to the writer that opened it; between
+  // sessions the controlling participant may open the next one.
+  if (state_ == MachineState::running && validator_.active()) return o == session_origin_;
+  return !has_controller_ || o.same_participant(controller_);
+}
+
+void MachineCore::bind_controller(const Origin& o) noexcept {
+  controller_ = o;
+  has_controller_ = true;
+}
+
+void MachineCore::count_refusal(Reason r) noexcept {
+  ++counters_.rejected_total;
+  ++counters_.rejected[static_cast<std::size_t>(r)];
+}
+
+void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
+  const Setpoint& sp = in.sp;
+  MonoTime rx = in.rx;
   ++counters_.received;
+  // A stranger's sample is refused before it is looked at: it can neither
+  // hold the machine nor move it.
+  if (!may_drive(sp.origin)) return count_refusal(Reason::foreign_writer);
   // Receipt times come from this host's clock; a transport cannot receive in
   // the future, and a backlog older than a minute is not plausible. Clamping
   // keeps every later time sum far from overflow.
   rx.ns = std::clamp(rx.ns, now.ns - 60'000'000'000, now.ns);
   Reason r = validator_.check_content(sp);
+  if (r == Reason::none) r = in.refused;
   if (r != Reason::none) return reject(r, now);
 
   if (state_ == MachineState::running && validator_.active()) {
@@ -238,6 +268,8 @@ void MachineCore::handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now)
   latency_s_ = latency_.choose(static_cast<double>(sp.period_ns) * 1e-9);
   const double stale_s = cfg_.stale_after_s < 0.0 ? latency_s_ : cfg_.stale_after_s;
   validator_.begin(sp, rx, seconds_to_nanos(stale_s).count());
+  session_origin_ = sp.origin;
+  bind_controller(sp.origin);
   PlayoutEntry first;
   first.p_M = sp.p_M;
   first.sequence = sp.sequence;
@@ -249,8 +281,7 @@ void MachineCore::handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now)
 }
 
 void MachineCore::reject(Reason r, MonoTime now) noexcept {
-  ++counters_.rejected_total;
-  ++counters_.rejected[static_cast<std::size_t>(r)];
+  count_refusal(r);
   // Never skip: a stream with a bad setpoint stops (the next one would jump).
   if (state_ == MachineState::running) enter_hold(r, now);
 }
@@ -290,7 +321,19 @@ void MachineCore::enter_stop_state(MachineState s, Reason r, MonoTime now) noexc
 // ---------------------------------------------------------------- commands
 
 void MachineCore::handle_command(const Command& cmd, MonoTime now) noexcept {
-  CommandAck ack = apply_command(cmd, now);
+  CommandAck ack;
+  // An e-stop is obeyed from any participant that may write commands, as a
+  // plant's e-stop buttons are chained; everything else only from the
+  // controlling participant, or from the first to command a free machine.
+  if (cmd.type != CommandType::estop && has_controller_ && !cmd.origin.same_participant(controller_) &&
+      cmd.machine_id == cfg_.machine_id) {
+    count_refusal(Reason::foreign_writer);
+    ack.accepted = false;
+    ack.reason = Reason::foreign_writer;
+  } else {
+    ack = apply_command(cmd, now);
+    if (ack.accepted && cmd.type != CommandType::estop && !has_controller_) bind_controller(cmd.origin);
+  }
   ack.machine_id = cfg_.machine_id;
   ack.command_id = cmd.command_id;
   ack.state_after = state_;
@@ -457,6 +500,7 @@ void MachineCore::fill_status(MonoTime now) noexcept {
   s.spindle_rpm = spindle_rpm_;
   s.spindle_on = spindle_on_;
   s.coolant_on = coolant_on_;
+  s.at_rest = at_rest() && playout_.size() == 0;
   counters_.steps_commanded = 0;
   counters_.steps_taken = 0;
   std::uint64_t lost = 0;

@@ -73,7 +73,7 @@ void BM_DecodeValidateExpand(benchmark::State& st) {
       for (std::size_t i = 0; i < out.count(); ++i) {
         std::uint64_t missing = 0;
         Setpoint sp;
-        if (f.accept(out.session_id(), out.history()[i].seq_no(), missing) == SequenceFilter::Verdict::deliver) {
+        if (f.accept(telemill::Origin{}, out.session_id(), out.history()[i].seq_no(), missing) == SequenceFilter::Verdict::deliver) {
           (void)from_wire(out.history()[i], 1, 1, sp);
           ++delivered;
         }

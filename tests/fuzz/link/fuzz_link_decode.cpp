@@ -31,7 +31,7 @@ void setpoints(const std::uint8_t* d, std::uint32_t n) {
     require(from_wire(b.history()[i], b.machine_id(), b.session_id(), sp) == WireError::none);
     require(sp.p_M.all_finite() && std::isfinite(sp.spindle_rpm) && sp.period_ns > 0);
     std::uint64_t missing = 0;
-    (void)filter.accept(b.session_id(), sp.sequence, missing);
+    (void)filter.accept(telemill::Origin{}, b.session_id(), sp.sequence, missing);
   }
 }
 

@@ -11,8 +11,34 @@
 
 namespace telemill {
 
+// Who wrote a message, as the transport that delivered it vouches: a DDS
+// writer's GUID (12 bytes of participant prefix, 4 of entity id). Never read
+// from a payload, so a sample cannot claim another writer's origin. All zero
+// means "not known" (in-process links, replay files): such messages come from
+// the one local source there is.
+struct Origin {
+  std::array<std::uint8_t, 16> guid{};
+
+  bool known() const noexcept {
+    for (std::uint8_t b : guid) {
+      if (b != 0) return true;
+    }
+    return false;
+  }
+  // Same participant (process): the setpoint and command writers of one
+  // station share it.
+  bool same_participant(const Origin& o) const noexcept {
+    for (std::size_t i = 0; i < 12; ++i) {
+      if (guid[i] != o.guid[i]) return false;
+    }
+    return true;
+  }
+  friend bool operator==(const Origin&, const Origin&) = default;
+};
+
 // One point of the virtual tool's path, sent once per analysis period.
 struct Setpoint {
+  Origin origin{};                 // filled by the receiving transport, never sent
   std::uint32_t machine_id{0};
   std::uint64_t session_id{0};     // a new stream (station start, re-anchor) gets a new session
   std::uint64_t sequence{0};       // +1 per analysis period within a session
@@ -63,6 +89,8 @@ enum class Reason : std::uint8_t {
   wrong_state,
   // machine-site additions
   playout_overflow,  // accepted setpoint would not fit the playout buffer
+  inside_stencil,    // the machine's own guard found the move entering the part
+  foreign_writer,    // from a writer other than the one that owns the session or the machine
   count_             // keep last
 };
 constexpr std::size_t kReasonCount = static_cast<std::size_t>(Reason::count_);
@@ -80,6 +108,7 @@ enum class CommandType : std::uint8_t {
 };
 
 struct Command {
+  Origin origin{};  // filled by the receiving transport, never sent
   std::uint32_t machine_id{0};
   std::uint64_t command_id{0};
   CommandType type{CommandType::disable};
@@ -123,6 +152,9 @@ struct MachineStatus {
   double spindle_rpm{0.0};
   bool spindle_on{false};
   bool coolant_on{false};
+  // The path is at rest (zero velocity, nothing left to play): only a status
+  // with this set describes a point a new stream may open at.
+  bool at_rest{false};
   MachineCounters counters{};
 };
 

@@ -62,18 +62,21 @@ class SetpointHistory {
 };
 
 // Receiver side: the last sequence number delivered for the few most recent
-// sessions (a late sample of the previous session is still de-duplicated).
+// (writer, session) pairs (a late sample of the previous session is still
+// de-duplicated). Keyed by writer too, so a stranger's sample with the live
+// session id and a sequence far ahead has a slot of its own and cannot make
+// the live stream's next points look like duplicates.
 class SequenceFilter {
  public:
   enum class Verdict : std::uint8_t { deliver, duplicate };
 
   // `missing` is set to the number of sequence numbers skipped before `seq`
   // in its session (0 for the first point of a session).
-  Verdict accept(std::uint64_t session, std::uint64_t seq, std::uint64_t& missing) noexcept {
+  Verdict accept(const Origin& writer, std::uint64_t session, std::uint64_t seq, std::uint64_t& missing) noexcept {
     missing = 0;
     ++clock_;
     for (auto& s : slots_) {
-      if (s.used && s.session == session) {
+      if (s.used && s.session == session && s.writer == writer) {
         s.last_use = clock_;
         if (seq <= s.last_seq) return Verdict::duplicate;
         missing = seq - s.last_seq - 1;
@@ -90,18 +93,19 @@ class SequenceFilter {
       }
       if (s.last_use < victim->last_use) victim = &s;
     }
-    *victim = Slot{true, session, seq, clock_};
+    *victim = Slot{true, writer, session, seq, clock_};
     return Verdict::deliver;
   }
 
  private:
   struct Slot {
     bool used{false};
+    Origin writer{};
     std::uint64_t session{0};
     std::uint64_t last_seq{0};
     std::uint64_t last_use{0};
   };
-  std::array<Slot, 4> slots_{};
+  std::array<Slot, 8> slots_{};
   std::uint64_t clock_{0};
 };
 

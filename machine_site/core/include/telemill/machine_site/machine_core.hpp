@@ -49,6 +49,11 @@ class MachineCore final : public MachineInbox {
   void on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept override;
   void on_command(const Command& cmd, MonoTime rx_time) noexcept override;
   void on_peer_alive(bool alive, MonoTime at) noexcept override;
+  // A setpoint that a check in the receive path (the part guard) refused:
+  // it takes its place in the stream as a rejection with `why`, so a stream
+  // that carries it holds and never plays it. Same thread rules as
+  // on_setpoint().
+  void on_setpoint_refused(const Setpoint& sp, Reason why, MonoTime rx_time) noexcept;
 
   // ---- servo thread ----
   // One servo cycle at machine time now. Returns the drive's status when a
@@ -80,13 +85,17 @@ class MachineCore final : public MachineInbox {
   struct RxSetpoint {
     Setpoint sp;
     MonoTime rx;
+    Reason refused{Reason::none};
   };
   struct RxCommand {
     Command cmd;
     MonoTime rx;
   };
 
-  void handle_setpoint(const Setpoint& sp, MonoTime rx, MonoTime now) noexcept;
+  void handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept;
+  bool may_drive(const Origin& o) const noexcept;
+  void bind_controller(const Origin& o) noexcept;
+  void count_refusal(Reason r) noexcept;
   void handle_command(const Command& cmd, MonoTime now) noexcept;
   CommandAck apply_command(const Command& cmd, MonoTime now) noexcept;
   bool accepts_fresh_stream() const noexcept;
@@ -126,6 +135,13 @@ class MachineCore final : public MachineInbox {
   bool homed_{false};
   bool feed_hold_latched_{false};
   bool peer_was_alive_{true};
+  // Who drives: the writer of the running session, and the participant that
+  // controls the machine (the last session's, or the first to command it).
+  // Released when the station's liveliness is lost, so a restarted station
+  // (a new participant) can take over.
+  Origin session_origin_{};
+  Origin controller_{};
+  bool has_controller_{false};
   bool spindle_on_{false};
   bool coolant_on_{false};
   double spindle_rpm_{0.0};
