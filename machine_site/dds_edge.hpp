@@ -67,6 +67,7 @@ class WatchedInbox final : public MachineInbox {
   void on_setpoint(const Setpoint& sp, MonoTime rx) noexcept override { next_.on_setpoint(sp, rx); }
   void on_command(const Command& cmd, MonoTime rx) noexcept override { next_.on_command(cmd, rx); }
   void on_peer_alive(bool alive, MonoTime at) noexcept override;
+  void on_link_quality(const LinkQuality& q) noexcept override { next_.on_link_quality(q); }
   // CLOCK_MONOTONIC seconds of the first loss, or -1.
   double first_lost_mono_s() const noexcept;
 

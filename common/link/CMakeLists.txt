@@ -6,6 +6,7 @@ add_library(telemill_link
   src/impaired_transport.cpp
   src/convert.cpp
   src/link_options.cpp
+  src/link_quality.cpp
   src/dds_support.cpp
   src/station_link.cpp
   src/machine_link.cpp

@@ -138,10 +138,13 @@
     </data_reader>
 
     <!-- Heartbeats: written every 50 ms by each endpoint's own thread.
-         MANUAL_BY_TOPIC liveliness with a 1 s lease: the peer is declared
-         lost 1 s after its last heartbeat arrived, per writer (2.9.1's
-         AUTOMATIC / MANUAL_BY_PARTICIPANT miss the loss of one of two
-         writers). Deadline 200 ms: late heartbeats are counted. -->
+         MANUAL_BY_TOPIC liveliness (2.9.1's AUTOMATIC / MANUAL_BY_PARTICIPANT
+         miss the loss of one of two writers) with a 10 s lease: the hard
+         bound on detecting a lost peer. Inside it the link declares the peer
+         lost after LinkOptions::peer_lease (1 s) without a heartbeat, or
+         three times the longest recent gap between heartbeats on a jittery
+         link (LinkQualityEstimator). Deadline 200 ms: late heartbeats are
+         counted. -->
     <data_writer profile_name="telemill_heartbeat_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -151,7 +154,7 @@
         <durability><kind>VOLATILE</kind></durability>
         <liveliness>
           <kind>MANUAL_BY_TOPIC</kind>
-          <lease_duration><sec>1</sec></lease_duration>
+          <lease_duration><sec>10</sec></lease_duration>
           <announcement_period><nanosec>250000000</nanosec></announcement_period>
         </liveliness>
         <deadline><period><nanosec>200000000</nanosec></period></deadline>
@@ -168,7 +171,7 @@
         <durability><kind>VOLATILE</kind></durability>
         <liveliness>
           <kind>MANUAL_BY_TOPIC</kind>
-          <lease_duration><sec>1</sec></lease_duration>
+          <lease_duration><sec>10</sec></lease_duration>
         </liveliness>
         <deadline><period><nanosec>200000000</nanosec></period></deadline>
         <data_sharing><kind>OFF</kind></data_sharing>

@@ -202,11 +202,23 @@ int main(int argc, char** argv) {
     // declaring this station lost. The last setpoints have no later sample
     // to carry them in its history, so the last sample goes out again every
     // period meanwhile: one late or lost copy does not starve the end.
-    const std::uint64_t sent = run->app->analysis_loop().stats().setpoints_sent;
-    const auto until = std::chrono::steady_clock::now() + 2 * delay + std::chrono::seconds(8);
+    // Done when the machine reports the last session's last setpoint
+    // executed, or that session stopped at rest (a hold the station was
+    // already recovering from when the task ended).
+    const std::uint64_t session = run->app->analysis_loop().session();
+    const std::uint64_t last = run->app->analysis_loop().last_sequence_sent();
+    const auto playout = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::duration<double>(watched.playout_latency_s()));
+    const auto until = std::chrono::steady_clock::now() + 2 * delay + playout + std::chrono::seconds(8);
     const auto period = std::chrono::duration_cast<std::chrono::nanoseconds>(
         std::chrono::duration<double>(1.0 / run->app->config().effective_analysis_rate_hz()));
-    while (watched.executed() < sent && std::chrono::steady_clock::now() < until) {
+    auto played_out = [&] {
+      if (last == 0) return true;
+      if (watched.session() != session) return false;
+      return watched.last_sequence() >= last ||
+             (watched.at_rest() && watched.machine_state() != MachineState::running);
+    };
+    while (!played_out() && std::chrono::steady_clock::now() < until) {
       dds->repeat_last_batch();
       std::this_thread::sleep_for(period);
     }

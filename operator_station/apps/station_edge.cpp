@@ -12,6 +12,9 @@ void WatchedStationInbox::on_status(const MachineStatus& st, MonoTime rx) noexce
   latency_us_.store(static_cast<std::int64_t>(st.playout_latency_s * 1e6));
   steps_lost_.store(st.counters.steps_lost);
   executed_.store(st.counters.executed);
+  session_.store(st.session_id);
+  last_sequence_.store(st.last_sequence);
+  at_rest_.store(st.at_rest);
   statuses_.fetch_add(1);
   if (StationInbox* n = next_.load(std::memory_order_acquire)) n->on_status(st, rx);
 }

@@ -28,13 +28,18 @@ class WatchedStationInbox final : public StationInbox {
   double playout_latency_s() const noexcept { return static_cast<double>(latency_us_.load()) * 1e-6; }
   std::uint64_t steps_lost() const noexcept { return steps_lost_.load(); }
   std::uint64_t executed() const noexcept { return executed_.load(); }
+  std::uint64_t session() const noexcept { return session_.load(); }
+  std::uint64_t last_sequence() const noexcept { return last_sequence_.load(); }
+  bool at_rest() const noexcept { return at_rest_.load(); }
   bool peer_alive() const noexcept { return alive_.load(); }
   // CLOCK_MONOTONIC seconds of the first loss of the machine, or -1.
   double first_lost_mono_s() const noexcept;
 
  private:
   std::atomic<StationInbox*> next_{nullptr};
-  std::atomic<std::uint64_t> acks_{0}, acks_ok_{0}, statuses_{0}, steps_lost_{0}, executed_{0};
+  std::atomic<std::uint64_t> acks_{0}, acks_ok_{0}, statuses_{0}, steps_lost_{0}, executed_{0}, session_{0},
+      last_sequence_{0};
+  std::atomic<bool> at_rest_{false};
   std::atomic<std::uint8_t> state_{0}, reason_{0};
   std::atomic<std::int64_t> latency_us_{0};
   std::atomic<bool> alive_{false};

@@ -1,5 +1,6 @@
 #include "telemill/operator_station/analysis_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -28,8 +29,85 @@ AnalysisLoop::AnalysisLoop(const Clock& clock, const VirtualToolModel& model, An
   if (setup.anchor_on_first_status) {
     waiting_for_status_ = true;
     reanchor_after_ns_ = std::numeric_limits<std::int64_t>::min();
+    wait_cause_.store(static_cast<std::uint8_t>(WaitCause::machine_hold), std::memory_order_release);
   }
   publish_tool();
+}
+
+void AnalysisLoop::hold_for(WaitCause cause, std::int64_t after_ns) noexcept {
+  if (!waiting_for_status_) {
+    ++stats_.holds_seen;
+    switch (cause) {
+      case WaitCause::link: ++stats_.holds_link; break;
+      case WaitCause::machine_hold: ++stats_.holds_machine; break;
+      case WaitCause::operator_action: ++stats_.holds_operator; break;
+      case WaitCause::none: break;
+    }
+    recovering_ = true;
+    // The machine told of this stop itself: anchor only on a status sent
+    // after it saw this session, lest points still in flight move it again.
+    need_fresh_ = cause == WaitCause::machine_hold && sent_in_session_;
+  }
+  waiting_for_status_ = true;
+  reanchor_after_ns_ = std::max(reanchor_after_ns_, after_ns);
+  wait_cause_.store(static_cast<std::uint8_t>(cause), std::memory_order_release);
+}
+
+namespace {
+bool needs_operator(MachineState s, Reason r) {
+  return s == MachineState::estop || s == MachineState::fault || s == MachineState::needs_home ||
+         s == MachineState::disabled || (s == MachineState::hold && r == Reason::feed_hold);
+}
+}  // namespace
+
+bool AnalysisLoop::stream_stopped(const StatusSnapshot& st) noexcept {
+  const auto ms = static_cast<MachineState>(st.state);
+  const auto why = static_cast<Reason>(st.reason);
+  // Only a status sent after the machine saw this session says anything about it.
+  const bool fresh = st.seen_session == session_;
+  if (st.session == session_ && ms == MachineState::running) {
+    confirmed_ = true;
+    return false;
+  }
+  if (needs_operator(ms, why) && (fresh || confirmed_)) {
+    hold_for(WaitCause::operator_action, st.rx_ns);
+    return true;
+  }
+  if (confirmed_ && st.session == session_) {
+    hold_for(WaitCause::machine_hold, st.rx_ns);  // the machine ended this session: it holds
+    return true;
+  }
+  if (fresh && st.session != session_ && st.at_rest) {
+    // The machine saw this session and never began it: its first point was refused.
+    ++stats_.holds_refused;
+    hold_for(WaitCause::machine_hold, st.rx_ns);
+    return true;
+  }
+  if (confirmed_ && st.session != session_) {
+    hold_for(WaitCause::machine_hold, st.rx_ns);  // another session runs, or the machine restarted
+    return true;
+  }
+  return false;
+}
+
+bool AnalysisLoop::anchorable(const StatusSnapshot& st) const noexcept {
+  const auto ms = static_cast<MachineState>(st.state);
+  if (st.count == 0 || st.rx_ns < reanchor_after_ns_ || !st.at_rest) return false;
+  if (!(ms == MachineState::ready || ms == MachineState::hold) || needs_operator(ms, static_cast<Reason>(st.reason))) {
+    return false;
+  }
+  // A status from before the machine saw this station's newest session may
+  // describe a machine that has since started moving on it.
+  return !need_fresh_ || st.seen_session == session_;
+}
+
+void AnalysisLoop::note_round_trip(const StatusSnapshot& st) noexcept {
+  if (st.session != session_ || st.last_sequence == 0 || st.last_sequence == rtt_seen_seq_) return;
+  const std::size_t i = static_cast<std::size_t>(st.last_sequence % kSentRing);
+  if (sent_seq_[i] != st.last_sequence) return;
+  rtt_seen_seq_ = st.last_sequence;
+  const std::int64_t lag_ns = st.rx_ns - sent_ns_[i] - std::llround(st.playout_latency_s * 1e9);
+  if (lag_ns >= 0) round_trip_.add(lag_ns);
 }
 
 void AnalysisLoop::publish_tool() noexcept {
@@ -83,14 +161,22 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
   apply_commands(g);
   StatusSnapshot st{};
   if (status_.try_load(st)) last_status_ = st;
+  const bool new_status = last_status_.count != last_status_count_;
+  last_status_count_ = last_status_.count;
+  if (new_status) {
+    machine_state_seen_.store(last_status_.state, std::memory_order_release);
+    machine_reason_seen_.store(last_status_.reason, std::memory_order_release);
+    note_round_trip(last_status_);
+  }
 
   const bool alive = link_.alive.load(std::memory_order_acquire);
   const std::uint64_t regains = link_.regained_events.load(std::memory_order_acquire);
+  if (!alive) hold_for(WaitCause::link, now.ns);
   if (regains != seen_regains_) {
     seen_regains_ = regains;
-    waiting_for_status_ = true;
-    reanchor_after_ns_ = link_.regained_at_ns.load(std::memory_order_acquire);
+    hold_for(WaitCause::link, link_.regained_at_ns.load(std::memory_order_acquire));
   }
+  if (alive && !waiting_for_status_ && new_status) (void)stream_stopped(last_status_);
 
   MachinePoint target_M = vt_.p_M;
   Status step_st = Status::ok;
@@ -102,12 +188,15 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
     vt_.flags = kHeld;
     send = false;
   } else if (waiting_for_status_) {
-    // Only a machine that knows where it is can be anchored to: a restarted,
-    // un-homed machine (DISABLED, NEEDS_HOME) or a faulted one reports a
-    // position that means nothing, so the tool stays held until it is homed.
-    const auto ms = static_cast<MachineState>(last_status_.state);
-    const bool homed = ms == MachineState::ready || ms == MachineState::running || ms == MachineState::hold;
-    if (last_status_.count > 0 && last_status_.rx_ns >= reanchor_after_ns_ && homed) {
+    // Only a machine at rest that knows where it is can be anchored to: a
+    // restarted, un-homed machine (DISABLED, NEEDS_HOME) or a faulted one
+    // reports a position that means nothing, and a moving one a position it
+    // has already left, so the tool stays held until such a status comes.
+    if (new_status && needs_operator(static_cast<MachineState>(last_status_.state),
+                                     static_cast<Reason>(last_status_.reason))) {
+      wait_cause_.store(static_cast<std::uint8_t>(WaitCause::operator_action), std::memory_order_release);
+    }
+    if (anchorable(last_status_)) {
       // Re-anchor to where the machine says it is; the grip maps onto that
       // point, so neither the tool nor the force jumps. A new stream starts.
       vt_.p_M = MachinePoint(vec(last_status_.motor_M));
@@ -123,7 +212,12 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
       }
       sequence_ = 0;
       ++stats_.reanchors;
+      if (recovering_) ++stats_.recoveries;
+      recovering_ = false;
       waiting_for_status_ = false;
+      sent_in_session_ = false;
+      confirmed_ = false;
+      wait_cause_.store(static_cast<std::uint8_t>(WaitCause::none), std::memory_order_release);
       open_stream_ = true;
     } else {
       vt_.step_M = MachineVec{};
@@ -178,6 +272,10 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
     sp.limiter_flags = vt_.flags;
     sink_.send_setpoint(sp);
     ++stats_.setpoints_sent;
+    sent_in_session_ = true;
+    const std::size_t i = static_cast<std::size_t>(sp.sequence % kSentRing);
+    sent_seq_[i] = sp.sequence;
+    sent_ns_[i] = now.ns;
   }
 
   if (recorder_ != nullptr) {

@@ -137,14 +137,32 @@ OperatorStationApp::~OperatorStationApp() {
 }
 
 void OperatorStationApp::on_status(const MachineStatus& st, MonoTime rx_time) noexcept {
+  // A reordering link can deliver an older status after a newer one; the
+  // loop must never act on the older. The machine's own clock orders them
+  // (no clock agreement needed); a restarted machine (the link reports a
+  // loss first) starts the order again.
+  const std::uint64_t regains = link_.regained_events.load(std::memory_order_acquire);
+  if (regains != status_order_epoch_) {
+    status_order_epoch_ = regains;
+    newest_machine_time_ns_ = INT64_MIN;
+  }
+  if (st.machine_time_ns <= newest_machine_time_ns_) {
+    statuses_out_of_order_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  newest_machine_time_ns_ = st.machine_time_ns;
   StatusSnapshot s{};
   s.count = status_count_.fetch_add(1, std::memory_order_relaxed) + 1;
   s.rx_ns = rx_time.ns;
   s.motor_M = xyz(st.motor_p_M.v);
   s.table_M = xyz(st.table_p_M.v);
   s.state = static_cast<std::uint8_t>(st.state);
+  s.reason = static_cast<std::uint8_t>(st.reason);
+  s.at_rest = st.at_rest;
   s.session = st.session_id;
   s.last_sequence = st.last_sequence;
+  s.seen_session = st.seen_session;
+  s.playout_latency_s = st.playout_latency_s;
   status_.store(s);
 }
 
@@ -266,8 +284,31 @@ void OperatorStationApp::send_machine_command(Command cmd) noexcept {
   machine_commands_.send_command(cmd);
 }
 
+std::string OperatorStationApp::awaiting_operator() const {
+  if (analysis_->wait_cause() != WaitCause::operator_action) return "";
+  const MachineState s = analysis_->machine_state_seen();
+  const Reason r = analysis_->machine_reason_seen();
+  std::string what;
+  switch (s) {
+    case MachineState::estop: what = "reset, enable and home it"; break;
+    case MachineState::fault: what = "reset and home it"; break;
+    case MachineState::needs_home: what = "home it"; break;
+    case MachineState::disabled: what = "enable and home it"; break;
+    default: what = r == Reason::feed_hold ? "resume it" : "clear it"; break;
+  }
+  return "machine " + std::string(to_string(s)) + " (" + std::string(to_string(r)) + "): an operator must " + what;
+}
+
 std::string OperatorStationApp::display_line() const {
-  if (!link_.alive.load(std::memory_order_acquire) || analysis_->link_held()) return "LINK LOST: virtual tool held";
+  if (!link_.alive.load(std::memory_order_acquire)) return "LINK LOST: virtual tool held";
+  switch (analysis_->wait_cause()) {
+    case WaitCause::link: return "LINK LOST: virtual tool held";
+    case WaitCause::machine_hold:
+      return "MACHINE HOLD (" + std::string(to_string(analysis_->machine_reason_seen())) +
+             "): virtual tool held until the machine is at rest";
+    case WaitCause::operator_action: return "OPERATOR ACTION NEEDED: " + awaiting_operator();
+    case WaitCause::none: break;
+  }
   if (haptic_->faulted()) return "DEVICE FAULT: force zero, virtual tool held";
   const ToolSnapshot t = tool_.load();
   std::ostringstream os;
@@ -281,14 +322,22 @@ std::string OperatorStationApp::display_line() const {
 }
 
 void OperatorStationApp::watch_display() {
-  const bool alive = link_.alive.load(std::memory_order_acquire) && !analysis_->link_held();
-  if (alive != was_link_alive_) {
-    if (!alive) {
-      spdlog::warn("LINK LOST: virtual tool frozen (kHeld); will re-anchor to the machine when it reports again");
-    } else {
-      spdlog::info("link back: re-anchored to the machine's reported position, new session");
+  const WaitCause cause = analysis_->wait_cause();
+  if (cause != was_waiting_) {
+    switch (cause) {
+      case WaitCause::link:
+        spdlog::warn("LINK LOST: virtual tool frozen (kHeld); will re-anchor to the machine when it reports at rest");
+        break;
+      case WaitCause::machine_hold:
+        spdlog::warn("MACHINE HOLD ({}): virtual tool frozen; will re-anchor when the machine reports at rest",
+                     to_string(analysis_->machine_reason_seen()));
+        break;
+      case WaitCause::operator_action: spdlog::error("OPERATOR ACTION NEEDED: {}", awaiting_operator()); break;
+      case WaitCause::none:
+        spdlog::info("re-anchored to the machine's reported rest position, new session {}", analysis_->session());
+        break;
     }
-    was_link_alive_ = alive;
+    was_waiting_ = cause;
   }
   const bool faulted = haptic_->faulted();
   if (faulted != was_faulted_) {
@@ -349,15 +398,32 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
                                                 "envelope_limited", "braking",       "held"};
   nlohmann::json flags;
   for (int b = 0; b < 6; ++b) flags[kFlagNames[b]] = as.flag_counts[b];
-  j["analysis"] = {{"steps", as.steps},           {"setpoints_sent", as.setpoints_sent},
-                   {"held_steps", as.held_steps}, {"step_errors", as.step_errors},
-                   {"reanchors", as.reanchors},   {"sessions", as.sessions},
+  j["analysis"] = {{"steps", as.steps},
+                   {"setpoints_sent", as.setpoints_sent},
+                   {"held_steps", as.held_steps},
+                   {"step_errors", as.step_errors},
+                   {"reanchors", as.reanchors},
+                   {"sessions", as.sessions},
+                   {"holds_seen", as.holds_seen},
+                   {"holds_by_cause",
+                    {{"link", as.holds_link},
+                     {"machine", as.holds_machine},
+                     {"refused_at_start", as.holds_refused},
+                     {"operator", as.holds_operator}}},
+                   {"recoveries", as.recoveries},
+                   {"awaiting_operator", awaiting_operator()},
                    {"flag_steps", flags}};
+  const DurationHistogram& rt = analysis_->round_trip();
+  j["link"]["round_trip_ms"] = {{"count", rt.count()},
+                                {"p50", static_cast<double>(rt.quantile_ns(0.5)) * 1e-6},
+                                {"p99", static_cast<double>(rt.quantile_ns(0.99)) * 1e-6},
+                                {"max", static_cast<double>(rt.max_ns()) * 1e-6}};
   if (analysis_timing_) j["analysis"]["timing"] = loop_json(*analysis_timing_);
-  j["link"] = {{"lost_events", link_.lost_events.load()},
-               {"regained_events", link_.regained_events.load()},
-               {"statuses_received", status_count_.load()},
-               {"acks_received", acks_.load()}};
+  j["link"]["lost_events"] = link_.lost_events.load();
+  j["link"]["regained_events"] = link_.regained_events.load();
+  j["link"]["statuses_received"] = status_count_.load();
+  j["link"]["statuses_out_of_order"] = statuses_out_of_order_.load();
+  j["link"]["acks_received"] = acks_.load();
   if (recorder_) {
     j["recorder"] = {{"dir", recorder_->dir().string()},
                      {"haptic_rows", recorder_->haptic_rows()},

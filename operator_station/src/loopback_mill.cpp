@@ -11,6 +11,7 @@ LoopbackMill::LoopbackMill(const MachineProfile& machine, std::uint32_t delay_pe
     throw std::invalid_argument("loopback mill: delay_periods must be < " + std::to_string(ring_.size()));
   }
   status_.state = MachineState::ready;
+  status_.at_rest = true;
 }
 
 void LoopbackMill::send_setpoint(const Setpoint& sp) noexcept {
@@ -39,17 +40,32 @@ void LoopbackMill::send_setpoint(const Setpoint& sp) noexcept {
   ++status_.counters.executed;
   status_.machine_id = sp.machine_id;
   status_.state = MachineState::running;
+  status_.reason = Reason::none;
   status_.motor_p_M = ring_[played % ring_.size()];
   status_.table_p_M = status_.motor_p_M;
   status_.session_id = sp.session_id;
+  status_.seen_session = sp.session_id;
   status_.last_sequence = sp.sequence;
+  status_.at_rest = false;
+  quiet_reports_ = 0;
   status_.spindle_on = sp.spindle_on;
   status_.spindle_rpm = sp.spindle_rpm;
   status_.coolant_on = sp.coolant_on;
-  publish_status();
+  report();
 }
 
 void LoopbackMill::publish_status() noexcept {
+  if (have_prev_ && ++quiet_reports_ >= 2 && !status_.at_rest) {
+    status_.state = MachineState::hold;
+    status_.reason = Reason::stream_starved;
+    status_.motor_p_M = prev_.p_M;
+    status_.table_p_M = prev_.p_M;
+    status_.at_rest = true;
+  }
+  report();
+}
+
+void LoopbackMill::report() noexcept {
   if (inbox_ != nullptr && clock_ != nullptr) {
     const MonoTime now = clock_->now();
     status_.machine_time_ns = now.ns;

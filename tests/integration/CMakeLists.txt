@@ -6,7 +6,7 @@ target_include_directories(telemill_lockstep_system PUBLIC ${CMAKE_CURRENT_SOURC
 target_link_libraries(telemill_lockstep_system PUBLIC telemill_station_setup telemill::machine_app telemill::options)
 
 telemill_add_gtest(test_integration_lockstep
-  SOURCES test_lockstep_delay.cpp
+  SOURCES test_lockstep_delay.cpp test_lockstep_recovery.cpp
   LIBS telemill_lockstep_system
   LABELS integration
   TIMEOUT 600)

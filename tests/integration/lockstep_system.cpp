@@ -58,6 +58,7 @@ LockstepResult run_lockstep(const LockstepOptions& o) {
   cfg.machine_id = spec.machine_id;
   cfg.playout_latency_s = o.playout_latency_s;
   const MonoTime t0 = run->app->clock().now();
+  if (o.outage_for.count() > 0) link.drop_setpoints(t0 + o.outage_at, o.outage_for);
   machine_site::MachineSiteApp machine(profile, cfg, machine_site::make_backend("sim", drive, t0), link,
                                        run->app->clock());
   link.connect(&machine.inbox(), &run->app->inbox());
@@ -96,6 +97,8 @@ LockstepResult run_lockstep(const LockstepOptions& o) {
     t = t + servo;
   }
   res.final_status = machine.core().status();
+  res.station = run->app->analysis_loop().stats();
+  res.setpoints_dropped = link.setpoints_dropped();
   return res;
 }
 

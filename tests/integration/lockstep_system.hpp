@@ -26,6 +26,8 @@ struct LockstepResult {
   std::vector<MachineSample> machine;  // the machine at every servo cycle
   MachineStatus final_status{};
   double station_duration_s{0.0};
+  AnalysisStats station{};           // the station's analysis loop at the end
+  std::uint64_t setpoints_dropped{0};  // by the outage below
 };
 
 struct LockstepOptions {
@@ -36,6 +38,9 @@ struct LockstepOptions {
   double playout_latency_s{0.3};
   std::filesystem::path record_dir;
   std::uint64_t seed{1};
+  // An outage of the station-to-machine direction (0 length: none).
+  Nanos outage_at{0};
+  Nanos outage_for{0};
 };
 
 LockstepResult run_lockstep(const LockstepOptions& o);

@@ -23,10 +23,22 @@ class SimLink final : public SetpointSink, public CommandSink, public StatusSink
     station_ = station;
   }
 
+  // Setpoints sent in [from, from + length) are lost (an outage of the
+  // station-to-machine direction; status still flows).
+  void drop_setpoints(MonoTime from, Nanos length) {
+    drop_from_ = from;
+    drop_until_ = from + length;
+  }
+
   // Operator station -> machine site.
   void send_setpoint(const Setpoint& sp) noexcept override {
     ++setpoints_sent_;
-    to_machine_.push_back({clock_.now() + delay_, sp});
+    const MonoTime now = clock_.now();
+    if (now >= drop_from_ && now < drop_until_) {
+      ++setpoints_dropped_;
+      return;
+    }
+    to_machine_.push_back({now + delay_, sp});
   }
   void send_command(const Command& cmd) noexcept override { to_machine_.push_back({clock_.now() + delay_, cmd}); }
 
@@ -59,6 +71,7 @@ class SimLink final : public SetpointSink, public CommandSink, public StatusSink
   }
 
   std::uint64_t setpoints_sent() const { return setpoints_sent_; }
+  std::uint64_t setpoints_dropped() const { return setpoints_dropped_; }
   std::size_t in_flight() const { return to_machine_.size() + to_station_.size(); }
 
  private:
@@ -74,6 +87,9 @@ class SimLink final : public SetpointSink, public CommandSink, public StatusSink
   std::deque<Timed<Setpoint, Command>> to_machine_;
   std::deque<Timed<MachineStatus, CommandAck>> to_station_;
   std::uint64_t setpoints_sent_{0};
+  std::uint64_t setpoints_dropped_{0};
+  MonoTime drop_from_{INT64_MAX};
+  MonoTime drop_until_{INT64_MAX};
 };
 
 }  // namespace telemill::testing

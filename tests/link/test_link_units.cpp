@@ -15,6 +15,7 @@
 #include "telemill/link/guarded_types.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
+#include "telemill/link/link_quality.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/link/redundancy.hpp"
 
@@ -540,4 +541,61 @@ TEST(LinkGuarded, MalformedPayloadsAreRefusedNotThrown) {
   bad_encap[1] = 0x55;
   EXPECT_FALSE(decode_payload(t, bad_encap.data(), static_cast<std::uint32_t>(bad_encap.size()), out));
   EXPECT_GE(t.refused(), 5u);
+}
+
+// ---- link quality: the staleness threshold and the delay spread ----
+
+namespace {
+constexpr std::int64_t kMs = 1'000'000;
+}  // namespace
+
+TEST(LinkQuality, ACleanLinkKeepsTheConfiguredLease) {
+  LinkQualityEstimator e(1000 * kMs, 10'000 * kMs);
+  for (std::int64_t k = 0; k < 200; ++k) e.note(k * 50 * kMs + 7, k * 50 * kMs - 123'456'789);  // offset cancels
+  const LinkQuality q = e.quality();
+  EXPECT_EQ(q.max_gap_ns, 50 * kMs);
+  EXPECT_EQ(q.delay_spread_ns, 0);
+  EXPECT_EQ(q.stale_after_ns, 1000 * kMs);
+  EXPECT_FALSE(e.stale(199 * 50 * kMs + 1000 * kMs));
+  EXPECT_TRUE(e.stale(199 * 50 * kMs + 1001 * kMs));
+}
+
+TEST(LinkQuality, AJitteryLinkRaisesTheThresholdToThreeTimesItsLongestGapWithinTheHardBound) {
+  LinkQualityEstimator e(1000 * kMs, 10'000 * kMs);
+  std::int64_t rx = 0;
+  for (int k = 0; k < 100; ++k) {
+    rx += k == 50 ? 900 * kMs : 50 * kMs;  // one heartbeat held up 0.9 s (within the lease: not a loss)
+    e.note(rx, k * 50 * kMs);
+  }
+  EXPECT_EQ(e.quality().max_gap_ns, 900 * kMs);
+  EXPECT_EQ(e.stale_after_ns(), 2700 * kMs);
+  EXPECT_GT(e.quality().delay_spread_ns, 800 * kMs);
+  rx += 2600 * kMs;  // a gap within the raised threshold grows it further
+  e.note(rx, 0);
+  EXPECT_EQ(e.stale_after_ns(), 7800 * kMs);
+  rx += 7000 * kMs;  // and again, up to the hard bound
+  e.note(rx, 0);
+  EXPECT_EQ(e.stale_after_ns(), 10'000 * kMs);
+  LinkQualityEstimator f(1000 * kMs, 10'000 * kMs);
+  f.note(0, 0);
+  f.note(1500 * kMs, 0);  // longer than the threshold in force: a loss, not jitter
+  EXPECT_EQ(f.stale_after_ns(), 1000 * kMs);
+}
+
+TEST(LinkQuality, ThresholdNeverExceedsTheDdsLease) {
+  LinkQualityEstimator e(1000 * kMs, 4000 * kMs);
+  e.note(0, 0);
+  e.note(900 * kMs, 0);
+  e.note(3600 * kMs, 0);
+  EXPECT_EQ(e.stale_after_ns(), 4000 * kMs);
+}
+
+TEST(LinkQuality, ARestartedPeerStartsANewWindow) {
+  LinkQualityEstimator e(1000 * kMs, 10'000 * kMs);
+  e.note(0, 0);
+  e.note(900 * kMs, 0);
+  EXPECT_EQ(e.stale_after_ns(), 2700 * kMs);
+  e.restart();
+  EXPECT_EQ(e.stale_after_ns(), 1000 * kMs);
+  EXPECT_FALSE(e.stale(INT64_MAX / 2)) << "nothing heard yet: nothing to be stale";
 }

@@ -2,7 +2,7 @@ set(MS_LIBS telemill::machine_app telemill::machine_sim telemill::machine_core t
 
 telemill_add_gtest(test_machine_site
   SOURCES test_validation.cpp test_commands.cpp test_watchdog.cpp test_stepper.cpp test_app.cpp
-    test_virtual_tool.cpp test_hold.cpp test_stall.cpp test_dither.cpp
+    test_virtual_tool.cpp test_hold.cpp test_stall.cpp test_dither.cpp test_ownership.cpp test_playout_choice.cpp
   LIBS ${MS_LIBS}
   LABELS machine_site)
 

@@ -72,6 +72,7 @@ class Harness {
   const MachineProfile& profile() const { return profile_; }
   const MachineCounters& counters() { return core().status().counters; }
   std::uint64_t rejected(Reason r) { return counters().rejected[static_cast<std::size_t>(r)]; }
+  std::uint64_t rejected_total_except(Reason r) { return counters().rejected_total - rejected(r); }
 
   // One servo cycle at now, then time moves on by a period.
   void tick() {

@@ -163,8 +163,12 @@ TEST(Link, LossFreezesRegainReanchorsWithoutJump) {
   EXPECT_EQ(app.tool_snapshot().p_M, frozen.p_M) << "the tool moved while the link was down";
   EXPECT_EQ(app.display_line(), "LINK LOST: virtual tool held");
   const std::uint64_t session = obs.setpoints().back().session_id;
+  // Starved, the loopback played out what it had and rests at the last
+  // setpoint it was sent: where the tool froze.
+  ASSERT_TRUE(run->mill->status().at_rest);
   const MachinePoint machine_at = run->mill->status().motor_p_M;
-  EXPECT_FALSE(machine_at == frozen_point(frozen)) << "the loopback should lag the frozen tool";
+  EXPECT_EQ(machine_at, obs.setpoints().back().p_M);
+  EXPECT_EQ(machine_at, frozen_point(frozen));
 
   app.on_peer_alive(true, app.clock().now());
   // Step 1 ms at a time until the analysis loop has re-anchored (a 10 Hz
@@ -183,9 +187,10 @@ TEST(Link, LossFreezesRegainReanchorsWithoutJump) {
   const auto& sps = obs.setpoints();
   EXPECT_NE(app.display_line().rfind("LINK LOST", 0), 0u);
   EXPECT_EQ(app.analysis_loop().stats().reanchors, 1u);
+  EXPECT_EQ(app.analysis_loop().stats().holds_link, 1u);
+  EXPECT_EQ(app.analysis_loop().stats().recoveries, 1u);
   EXPECT_EQ(obs.violations(), 0u) << obs.violation();
-  // Re-anchored to the machine's report: the setpoint the machine had played
-  // when the link dropped (the loopback lags three periods), not the frozen tool.
+  // Re-anchored to the machine's report of where it rests, a point it was sent.
   bool found = false;
   for (std::size_t i = 0; i < sent; ++i) found = found || sps[i].p_M == first.p_M;
   EXPECT_TRUE(found) << "re-anchor point is not a position the machine was sent";

@@ -108,6 +108,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
   out.motor_p_M(wire_point(st.motor_p_M));
   out.session_id(st.session_id);
   out.last_sequence(st.last_sequence);
+  out.seen_session(st.seen_session);
   out.playout_depth(st.playout_depth);
   out.playout_latency_s(st.playout_latency_s);
   out.max_tracking_error_mm(st.max_tracking_error_mm);
@@ -147,6 +148,7 @@ WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t exp
   st.motor_p_M = core_point(in.motor_p_M());
   st.session_id = in.session_id();
   st.last_sequence = in.last_sequence();
+  st.seen_session = in.seen_session();
   st.playout_depth = in.playout_depth();
   st.playout_latency_s = in.playout_latency_s();
   st.max_tracking_error_mm = in.max_tracking_error_mm();

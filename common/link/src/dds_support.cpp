@@ -232,13 +232,26 @@ std::uint64_t random_incarnation() {
 }
 }  // namespace
 
-PeerMonitor::PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, LinkCounters& counters,
-                         Report report)
+PeerMonitor::PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, std::chrono::nanoseconds min_lease,
+                         LinkCounters& counters, Report report, QualityReport quality)
     : machine_id_(machine_id),
       period_(period),
       incarnation_(random_incarnation()),
       counters_(counters),
-      report_(std::move(report)) {}
+      report_(std::move(report)),
+      quality_report_(std::move(quality)),
+      min_lease_ns_(min_lease.count()),
+      estimator_(min_lease.count(), min_lease.count()) {}
+
+void PeerMonitor::set_max_lease(std::chrono::nanoseconds lease) noexcept {
+  std::lock_guard<std::mutex> lk(mu_);
+  estimator_ = LinkQualityEstimator(min_lease_ns_, lease.count());
+}
+
+LinkQuality PeerMonitor::quality() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return estimator_.quality();
+}
 
 PeerMonitor::~PeerMonitor() {
   stop();
@@ -263,6 +276,7 @@ void PeerMonitor::run() {
   hb.incarnation(incarnation_);
   std::uint64_t counter = 0;
   auto next = std::chrono::steady_clock::now();
+  auto next_quality = next;
   std::unique_lock<std::mutex> lk(mu_);
   while (!stop_) {
     lk.unlock();
@@ -271,6 +285,19 @@ void PeerMonitor::run() {
     if (writer_ != nullptr && writer_->write(&hb)) LinkCounters::inc(counters_.heartbeats_sent);
     next += period_;
     lk.lock();
+    // The peer's heartbeats stopped for longer than this link's own gaps
+    // explain: lost, before the DDS lease (the hard bound) would say so.
+    if (alive_.load(std::memory_order_relaxed) && estimator_.stale(steady_ns())) {
+      LinkCounters::inc(counters_.peer_stale);
+      set_alive(false);
+    }
+    if (quality_report_ && std::chrono::steady_clock::now() >= next_quality) {
+      next_quality += std::chrono::seconds(1);
+      const LinkQuality q = estimator_.quality();
+      lk.unlock();
+      quality_report_(q);
+      lk.lock();
+    }
     cv_.wait_until(lk, next, [this] { return stop_; });
   }
 }
@@ -291,7 +318,7 @@ bool PeerMonitor::wait_alive(std::chrono::nanoseconds timeout) const {
 void PeerMonitor::on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) {
   std::lock_guard<std::mutex> lk(mu_);
   alive_writers_ = s.alive_count;
-  set_alive(alive_writers_ > 0);
+  set_alive(alive_writers_ > 0 && !estimator_.stale(steady_ns()));
 }
 
 void PeerMonitor::on_data_available(dds::DataReader* reader) {
@@ -304,13 +331,16 @@ void PeerMonitor::on_data_available(dds::DataReader* reader) {
       continue;
     }
     LinkCounters::inc(counters_.heartbeats_received);
+    const std::int64_t rx_ns = steady_ns();
     std::lock_guard<std::mutex> lk(mu_);
     if (peer_incarnation_ != 0 && hb.incarnation() != peer_incarnation_) {
       // The peer restarted faster than its lease could expire: say so.
       LinkCounters::inc(counters_.peer_restarts);
       set_alive(false);
+      estimator_.restart();
     }
     peer_incarnation_ = hb.incarnation();
+    estimator_.note(rx_ns, hb.sent_time_ns());
     if (alive_writers_ > 0) set_alive(true);
   }
 }
@@ -318,8 +348,8 @@ void PeerMonitor::on_data_available(dds::DataReader* reader) {
 void EndpointTopics::create(DomainSession& session, const LinkOptions& o, const char* own_hb_topic,
                             const char* peer_hb_topic) {
   const auto lease = session.reader_lease("telemill_heartbeat_reader");
-  if (o.heartbeat_period * 3 > lease) {
-    session.fail("heartbeat_period must be at most a third of the heartbeat liveliness lease");
+  if (o.peer_lease > lease) {
+    session.fail("peer_lease must not exceed the heartbeat readers' liveliness lease, the hard bound");
   }
   setpoint_type = session.register_type<GuardedSetpointBatchType>();
   status_type = session.register_type<GuardedStatusType>();

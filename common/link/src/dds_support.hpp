@@ -30,6 +30,7 @@
 #include "telemill/link/guarded_types.hpp"
 #include "telemill/link/impaired_transport.hpp"
 #include "telemill/link/link_options.hpp"
+#include "telemill/link/link_quality.hpp"
 #include "telemill/link/link_stats.hpp"
 
 namespace telemill::link::detail {
@@ -167,13 +168,21 @@ class DomainSession {
 
 // Writes this side's heartbeat at a fixed period from its own thread, and
 // watches the peer's: the peer is alive while its heartbeat writer's
-// MANUAL_BY_TOPIC liveliness holds (lease from the QoS profile); a new
-// incarnation (the peer restarted) is reported as a loss followed by alive.
+// MANUAL_BY_TOPIC liveliness holds (the QoS profile's lease, the hard bound)
+// and its heartbeats are not stale by the link's own measure (see
+// LinkQualityEstimator); a new incarnation (the peer restarted) is reported
+// as a loss followed by alive. The link's quality is handed to `quality`
+// about once a second, from the heartbeat thread.
 class PeerMonitor final : public dds::DataReaderListener {
  public:
   using Report = std::function<void(bool alive, MonoTime at)>;
+  using QualityReport = std::function<void(const LinkQuality&)>;
 
-  PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, LinkCounters& counters, Report report);
+  PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, std::chrono::nanoseconds min_lease,
+              LinkCounters& counters, Report report, QualityReport quality = {});
+  // The hard bound (the heartbeat reader's DDS lease); before start().
+  void set_max_lease(std::chrono::nanoseconds lease) noexcept;
+  LinkQuality quality() const;
   ~PeerMonitor() override;
 
   // Wiring (after construction, before start()).
@@ -204,7 +213,10 @@ class PeerMonitor final : public dds::DataReaderListener {
   const std::uint64_t incarnation_;
   LinkCounters& counters_;
   Report report_;
+  QualityReport quality_report_;
+  const std::int64_t min_lease_ns_;
   dds::DataWriter* writer_{nullptr};
+  LinkQualityEstimator estimator_;  // under mu_
 
   mutable std::mutex mu_;
   mutable std::condition_variable cv_;

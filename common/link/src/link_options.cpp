@@ -30,6 +30,9 @@ void LinkOptions::validate() const {
   if (heartbeat_period < std::chrono::milliseconds(1) || heartbeat_period > std::chrono::seconds(10)) {
     throw std::invalid_argument("link: heartbeat_period must lie in [1 ms, 10 s]");
   }
+  if (peer_lease < 3 * heartbeat_period) {
+    throw std::invalid_argument("link: peer_lease must be at least three heartbeat periods");
+  }
   impairment.validate();
 }
 
@@ -71,6 +74,7 @@ LinkStats LinkCounters::snapshot(std::uint64_t payloads_refused) const noexcept 
   s.heartbeats_received = g(heartbeats_received);
   s.heartbeat_deadline_missed = g(heartbeat_deadline_missed);
   s.peer_lost = g(peer_lost);
+  s.peer_stale = g(peer_stale);
   s.peer_restarts = g(peer_restarts);
   return s;
 }

@@ -116,8 +116,9 @@ struct MachineLink::Impl {
   Impl(const LinkOptions& o, MachineInbox& inbox, SetpointObserver* observer)
       : opts(o),
         readers(o.machine_id, inbox, observer, counters),
-        monitor(o.machine_id, o.heartbeat_period, counters,
-                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }),
+        monitor(o.machine_id, o.heartbeat_period, o.peer_lease, counters,
+                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); },
+                [&inbox](const LinkQuality& q) { inbox.on_link_quality(q); }),
         session(o, "telemill-machine-m" + std::to_string(o.machine_id)) {
     topics.create(session, o, kMachineHeartbeatTopic, kStationHeartbeatTopic);
 
@@ -133,6 +134,7 @@ struct MachineLink::Impl {
     readers.command_reader = command_reader.get();
     peer_hb_reader =
         session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor, PeerMonitor::mask());
+    monitor.set_max_lease(session.reader_lease("telemill_heartbeat_reader"));
     monitor.attach(hb_writer.get());
     monitor.start();
     publisher = std::thread([this] { publish_loop(); });
@@ -213,6 +215,10 @@ bool MachineLink::peer_alive() const noexcept {
 
 bool MachineLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
   return detail::wait_for_peer(impl_->monitor, impl_->status_watch, impl_->ack_watch, timeout);
+}
+
+LinkQuality MachineLink::link_quality() const {
+  return impl_->monitor.quality();
 }
 
 LinkStats MachineLink::stats() const noexcept {

@@ -76,7 +76,7 @@ struct StationLink::Impl {
       : opts(o),
         history(o.setpoint_history),
         readers(o.machine_id, inbox, counters),
-        monitor(o.machine_id, o.heartbeat_period, counters,
+        monitor(o.machine_id, o.heartbeat_period, o.peer_lease, counters,
                 [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }),
         session(o, "telemill-station-m" + std::to_string(o.machine_id)) {
     topics.create(session, o, kStationHeartbeatTopic, kMachineHeartbeatTopic);
@@ -93,6 +93,7 @@ struct StationLink::Impl {
     readers.ack_reader = ack_reader.get();
     peer_hb_reader =
         session.make_reader(topics.peer_hb.get(), "telemill_heartbeat_reader", &monitor, PeerMonitor::mask());
+    monitor.set_max_lease(session.reader_lease("telemill_heartbeat_reader"));
     monitor.attach(hb_writer.get());
     monitor.start();
     publisher = std::thread([this] { publish_loop(); });
@@ -205,6 +206,10 @@ bool StationLink::peer_alive() const noexcept {
 
 bool StationLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
   return detail::wait_for_peer(impl_->monitor, impl_->command_watch, impl_->setpoint_watch, timeout);
+}
+
+LinkQuality StationLink::link_quality() const {
+  return impl_->monitor.quality();
 }
 
 LinkStats StationLink::stats() const noexcept {

@@ -74,6 +74,11 @@ void MachineCore::on_command(const Command& cmd, MonoTime rx_time) noexcept {
   if (!command_rx_.try_push(RxCommand{cmd, rx_time})) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void MachineCore::on_link_quality(const LinkQuality& q) noexcept {
+  // A handful of heartbeats say little about a link's spread.
+  if (q.heartbeats >= 20) link_spread_ns_.store(q.delay_spread_ns, std::memory_order_release);
+}
+
 void MachineCore::on_peer_alive(bool alive, MonoTime) noexcept {
   peer_alive_.store(alive, std::memory_order_release);
 }
@@ -233,6 +238,7 @@ void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
   // A stranger's sample is refused before it is looked at: it can neither
   // hold the machine nor move it.
   if (!may_drive(sp.origin)) return count_refusal(Reason::foreign_writer);
+  seen_session_ = sp.session_id;
   // Receipt times come from this host's clock; a transport cannot receive in
   // the future, and a backlog older than a minute is not plausible. Clamping
   // keeps every later time sum far from overflow.
@@ -265,7 +271,9 @@ void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
     return reject(r, now);
   }
   // A fresh stream: its latency is fixed now, on the machine clock.
-  latency_s_ = latency_.choose(static_cast<double>(sp.period_ns) * 1e-9);
+  const std::int64_t spread_ns = link_spread_ns_.load(std::memory_order_acquire);
+  latency_s_ = latency_.choose(static_cast<double>(sp.period_ns) * 1e-9,
+                               spread_ns < 0 ? -1.0 : static_cast<double>(spread_ns) * 1e-9);
   const double stale_s = cfg_.stale_after_s < 0.0 ? latency_s_ : cfg_.stale_after_s;
   validator_.begin(sp, rx, seconds_to_nanos(stale_s).count());
   session_origin_ = sp.origin;
@@ -290,6 +298,9 @@ void MachineCore::end_stream() noexcept {
   if (validator_.active()) {
     latency_.observe_stream(static_cast<double>(validator_.max_lateness_ns()) * 1e-9);
     validator_.end();
+    // Its setpoints still in flight must not reopen it mid-stream: a stream
+    // opens only with a new session, at the point the machine rests at.
+    validator_.retire(validator_.session());
   }
 }
 
@@ -494,13 +505,23 @@ void MachineCore::fill_status(MonoTime now) noexcept {
   s.motor_p_M = MachinePoint(motor);
   s.session_id = validator_.session();
   s.last_sequence = traj_.last_sequence();
+  s.seen_session = seen_session_;
   s.playout_depth = static_cast<std::uint32_t>(playout_.size());
   s.playout_latency_s = latency_s_;
   s.max_tracking_error_mm = max_tracking_error_mm_;
   s.spindle_rpm = spindle_rpm_;
   s.spindle_on = spindle_on_;
   s.coolant_on = coolant_on_;
-  s.at_rest = at_rest() && playout_.size() == 0;
+  // At rest means a new stream may open at the reported motor position: the
+  // path stands still with nothing to play, no slew is under way, and the
+  // motors have caught up with the path to within the start tolerance.
+  bool settled = at_rest() && playout_.size() == 0 && !catchup_.active();
+  const MachinePoint& path = traj_.sample().p_M;
+  for (int i = 0; i < 3 && settled; ++i) {
+    settled = !backlash_.slewing(i) &&
+              std::fabs(motor[i] - path[i]) <= 0.75 * validator_.limits().jump_tolerance_mm[static_cast<std::size_t>(i)];
+  }
+  s.at_rest = settled;
   counters_.steps_commanded = 0;
   counters_.steps_taken = 0;
   std::uint64_t lost = 0;

@@ -4,10 +4,12 @@
 
 namespace telemill::machine_site {
 
-double PlayoutLatencyChooser::choose(double period_s) const noexcept {
+double PlayoutLatencyChooser::choose(double period_s, double link_spread_s) const noexcept {
   if (!automatic()) return configured_s_;
-  if (worst_late_s_ < 0.0) return 0.3;
-  return std::clamp(2.0 * period_s + 2.0 * worst_late_s_, 0.05, 2.0);
+  const double from_streams = worst_late_s_ < 0.0 ? 0.3 : std::clamp(2.0 * period_s + 2.0 * worst_late_s_, 0.05, 2.0);
+  if (!(link_spread_s >= 0.0)) return from_streams;  // also NaN
+  const double from_link = std::min(2.0 * period_s + 1.5 * link_spread_s + 0.05, kMaxLinkLatencyS);
+  return std::max(from_streams, from_link);
 }
 
 void PlayoutLatencyChooser::observe_stream(double worst_late_s) noexcept {

@@ -76,8 +76,12 @@ class OperatorStationApp final : public StationInbox {
   ToolSnapshot tool_snapshot() const noexcept { return tool_.load(); }
   GripSnapshot grip_snapshot() const noexcept { return grip_.load(); }
   bool link_alive() const noexcept { return link_.alive.load(std::memory_order_acquire); }
-  // What a display shows: "LINK LOST", "DEVICE FAULT", or the tool position.
+  // What a display shows: "LINK LOST", "MACHINE HOLD", "OPERATOR ACTION
+  // NEEDED", "DEVICE FAULT", or the tool position.
   std::string display_line() const;
+  // Empty, or what the machine needs an operator to do before the station
+  // can drive it again.
+  std::string awaiting_operator() const;
   // Lock-step timing or real-time timing of each loop (after run_for).
   const LoopTiming* haptic_timing() const noexcept { return haptic_timing_ ? &*haptic_timing_ : nullptr; }
   const LoopTiming* analysis_timing() const noexcept { return analysis_timing_ ? &*analysis_timing_ : nullptr; }
@@ -109,6 +113,9 @@ class OperatorStationApp final : public StationInbox {
   Seqlock<GripSnapshot> grip_;
   Seqlock<StatusSnapshot> status_;
   std::atomic<std::uint64_t> status_count_{0};  // written by the transport thread
+  std::atomic<std::uint64_t> statuses_out_of_order_{0};
+  std::int64_t newest_machine_time_ns_{INT64_MIN};  // transport thread only
+  std::uint64_t status_order_epoch_{0};             // transport thread only
   LinkState link_;
   SpscRing<StationCommand> station_commands_{256};
   SetpointSink& setpoints_;
@@ -122,7 +129,7 @@ class OperatorStationApp final : public StationInbox {
   std::atomic<std::uint64_t> acks_{0};
   std::uint64_t next_command_id_{1};
   std::string last_display_;
-  bool was_link_alive_{true};
+  WaitCause was_waiting_{WaitCause::none};
   bool was_faulted_{false};
   std::int64_t haptic_prev_ns_{0};
   double haptic_rate_hz_{1000.0};  // exactly 1e9 / a whole number of ns

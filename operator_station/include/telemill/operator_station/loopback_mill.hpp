@@ -25,7 +25,9 @@ class LoopbackMill final : public SetpointSink, public CommandSink {
   void send_setpoint(const Setpoint& sp) noexcept override;
   void send_command(const Command& cmd) noexcept override;
   // Reports the current status to the inbox (periodic status, as a machine
-  // sends it whether or not setpoints arrive).
+  // sends it whether or not setpoints arrive). Two periodic reports with no
+  // setpoint between them mean the stream ran dry: the mill has played out
+  // what it had and holds at rest at the last setpoint, as a machine does.
   void publish_status() noexcept;
 
   std::uint64_t received() const noexcept { return status_.counters.received; }
@@ -44,6 +46,8 @@ class LoopbackMill final : public SetpointSink, public CommandSink {
   std::uint64_t speed_violations_{0};
   std::uint64_t commands_{0};
   MachineStatus status_{};
+  std::uint32_t quiet_reports_{0};
+  void report() noexcept;
   StationInbox* inbox_{nullptr};
   const Clock* clock_{nullptr};
 };

@@ -92,9 +92,13 @@ struct StatusSnapshot {
   std::int64_t rx_ns{0};
   Xyz motor_M{};
   Xyz table_M{};
-  std::uint8_t state{0};
+  std::uint8_t state{0};   // MachineState
+  std::uint8_t reason{0};  // Reason
+  bool at_rest{false};
   std::uint64_t session{0};
   std::uint64_t last_sequence{0};
+  std::uint64_t seen_session{0};
+  double playout_latency_s{0.0};
 };
 
 }  // namespace telemill

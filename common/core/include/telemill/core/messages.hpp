@@ -144,8 +144,12 @@ struct MachineStatus {
   Reason reason{Reason::none};
   MachinePoint table_p_M{};  // where the cutter really is relative to the work (simulator: after backlash)
   MachinePoint motor_p_M{};  // where the motors' step counts put it
-  std::uint64_t session_id{0};
-  std::uint64_t last_sequence{0};
+  std::uint64_t session_id{0};     // the session last begun (running, or the one a hold ended)
+  std::uint64_t last_sequence{0};  // its last executed setpoint
+  // The session of the newest setpoint from the controlling writer, whether
+  // begun or refused: a station knows a status was sent after its newest
+  // session arrived when this names it.
+  std::uint64_t seen_session{0};
   std::uint32_t playout_depth{0};
   double playout_latency_s{0.0};
   double max_tracking_error_mm{0.0};
@@ -156,6 +160,16 @@ struct MachineStatus {
   // with this set describes a point a new stream may open at.
   bool at_rest{false};
   MachineCounters counters{};
+};
+
+// The link as one side measures it from the other's heartbeats (see
+// telemill/link/link_quality.hpp): what a machine site needs to choose a
+// playout latency that covers the link's jitter.
+struct LinkQuality {
+  std::uint64_t heartbeats{0};      // in the measuring window
+  std::int64_t max_gap_ns{0};       // longest time between two heartbeat arrivals
+  std::int64_t delay_spread_ns{0};  // max - min of (arrival - the peer's send stamp): jitter, whatever the clocks
+  std::int64_t stale_after_ns{0};   // the peer counts as lost after this long without a heartbeat
 };
 
 std::string_view to_string(MachineState s);

@@ -44,6 +44,8 @@ class MachineInbox {
   virtual void on_command(const Command& cmd, MonoTime rx_time) noexcept = 0;
   // The operator station's heartbeat/liveliness changed.
   virtual void on_peer_alive(bool alive, MonoTime at) noexcept = 0;
+  // The link as measured, about once a second (a transport that measures nothing never calls it).
+  virtual void on_link_quality(const LinkQuality&) noexcept {}
 };
 
 class StationInbox {

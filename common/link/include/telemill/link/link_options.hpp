@@ -37,10 +37,14 @@ struct LinkOptions {
   // Station side: setpoints carried per sample (N). Up to N-1 consecutive lost
   // samples lose no setpoint. 1..16.
   std::uint32_t setpoint_history{8};
-  // Heartbeat write period. The peer declares this side lost when no heartbeat
-  // arrived for the liveliness lease of the QoS profile (1 s shipped); the
-  // period must be at most a third of that lease.
+  // Heartbeat write period; at most a third of peer_lease.
   std::chrono::nanoseconds heartbeat_period{std::chrono::milliseconds(50)};
+  // The peer counts as lost after this long without a heartbeat on a clean
+  // link. On a jittery one the threshold grows with the longest gap between
+  // heartbeats seen lately (LinkQualityEstimator), up to the heartbeat
+  // readers' DDS liveliness lease in the QoS profile (10 s shipped), which
+  // stays the hard bound.
+  std::chrono::nanoseconds peer_lease{std::chrono::seconds(1)};
   // Participant name shown by DDS tools; empty: "telemill-station-m<id>" / "telemill-machine-m<id>".
   std::string participant_name;
 

@@ -36,6 +36,7 @@ struct LinkStats {
   std::uint64_t heartbeats_received{0};
   std::uint64_t heartbeat_deadline_missed{0};  // reader side: a peer's heartbeat was late
   std::uint64_t peer_lost{0};                  // alive -> lost transitions reported
+  std::uint64_t peer_stale{0};                 // of which: heartbeats stopped beyond the link's own gaps
   std::uint64_t peer_restarts{0};              // heartbeat incarnation changed
 };
 
@@ -46,7 +47,7 @@ struct LinkCounters {
       batches_received{0}, setpoints_delivered{0}, setpoints_recovered{0}, setpoints_duplicate{0}, setpoints_missing{0},
       status_sent{0}, status_dropped_local{0}, acks_sent{0}, acks_dropped_local{0}, commands_received{0},
       samples_invalid{0}, samples_wrong_machine{0}, heartbeats_sent{0}, heartbeats_received{0},
-      heartbeat_deadline_missed{0}, peer_lost{0}, peer_restarts{0};
+      heartbeat_deadline_missed{0}, peer_lost{0}, peer_stale{0}, peer_restarts{0};
 
   static void inc(std::atomic<std::uint64_t>& c, std::uint64_t n = 1) noexcept {
     c.fetch_add(n, std::memory_order_relaxed);

@@ -23,6 +23,7 @@
 #include "telemill/core/ports.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
+#include "telemill/link/link_quality.hpp"
 #include "telemill/link/link_stats.hpp"
 
 namespace telemill::link {
@@ -58,6 +59,8 @@ class MachineLink final : public StatusSink {
   bool wait_for_peer(std::chrono::nanoseconds timeout) const;
 
   LinkStats stats() const noexcept;
+  // The link as measured from the peer's heartbeats (see link_quality.hpp).
+  LinkQuality link_quality() const;
   bool has_impairment_layer() const noexcept;
   void set_partitioned(bool on) noexcept;
   ImpairmentStats impairment_stats() const;

@@ -18,6 +18,7 @@
 #include "telemill/core/ports.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
+#include "telemill/link/link_quality.hpp"
 #include "telemill/link/link_stats.hpp"
 
 namespace telemill::link {
@@ -48,6 +49,8 @@ class StationLink final : public SetpointSink, public CommandSink {
   bool wait_for_peer(std::chrono::nanoseconds timeout) const;
 
   LinkStats stats() const noexcept;
+  // The link as measured from the peer's heartbeats (see link_quality.hpp).
+  LinkQuality link_quality() const;
   // The impairment layer, when there is one (see LinkOptions::impairment_layer).
   bool has_impairment_layer() const noexcept;
   void set_partitioned(bool on) noexcept;

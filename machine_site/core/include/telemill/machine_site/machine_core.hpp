@@ -49,6 +49,7 @@ class MachineCore final : public MachineInbox {
   void on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept override;
   void on_command(const Command& cmd, MonoTime rx_time) noexcept override;
   void on_peer_alive(bool alive, MonoTime at) noexcept override;
+  void on_link_quality(const LinkQuality& q) noexcept override;
   // A setpoint that a check in the receive path (the part guard) refused:
   // it takes its place in the stream as a rejection with `why`, so a stream
   // that carries it holds and never plays it. Same thread rules as
@@ -118,6 +119,7 @@ class MachineCore final : public MachineInbox {
   SpscRing<RxCommand> command_rx_{kCommandInbox};
   std::atomic<std::uint64_t> inbox_overflow_{0};
   std::atomic<bool> peer_alive_{true};
+  std::atomic<std::int64_t> link_spread_ns_{-1};  // -1: not measured
 
   SetpointValidator validator_;
   PlayoutBuffer playout_;
@@ -142,6 +144,7 @@ class MachineCore final : public MachineInbox {
   Origin session_origin_{};
   Origin controller_{};
   bool has_controller_{false};
+  std::uint64_t seen_session_{0};
   bool spindle_on_{false};
   bool coolant_on_{false};
   double spindle_rpm_{0.0};

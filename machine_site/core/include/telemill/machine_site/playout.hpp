@@ -52,15 +52,23 @@ class PlayoutBuffer {
   std::size_t size_{0};
 };
 
-// Chooses a stream's playout latency. Fixed mode returns the configured
-// value. Auto mode (configured latency < 0) covers the worst lateness seen in
-// earlier streams with a margin: L = clamp(2 T + 2 * worst_late, 50 ms, 2 s),
-// starting from 0.3 s before any stream has been seen.
+// Chooses a stream's playout latency, once when the stream opens: it stays
+// constant while the stream lasts. Fixed mode returns the configured value.
+// Auto mode (configured latency < 0) takes the larger of two rules:
+// - earlier streams: L = clamp(2 T + 2 * worst_late, 50 ms, 2 s), starting
+//   from 0.3 s before any stream has been seen;
+// - the link as measured (link_spread_s >= 0: the spread of the station's
+//   one-way heartbeat delay, see telemill/link/link_quality.hpp): a setpoint
+//   can be later than the stream's first by up to that spread, so
+//   L >= 2 T + 1.5 * spread + 50 ms, up to kMaxLinkLatencyS.
+// The link rule only ever raises L: a quiet spell of heartbeats is no proof
+// that the host will not stall the next stream.
 class PlayoutLatencyChooser {
  public:
+  static constexpr double kMaxLinkLatencyS = 30.0;
   explicit PlayoutLatencyChooser(double configured_s) : configured_s_(configured_s) {}
   bool automatic() const noexcept { return configured_s_ < 0.0; }
-  double choose(double period_s) const noexcept;
+  double choose(double period_s, double link_spread_s = -1.0) const noexcept;
   void observe_stream(double worst_late_s) noexcept;
 
  private:
