@@ -26,3 +26,9 @@ telemill_add_gtest(test_integration_faults
   LABELS "integration;slow"
   TIMEOUT 900
   SERIAL)
+telemill_add_gtest(test_integration_hard_links
+  SOURCES test_hard_links.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 600
+  SERIAL)
