@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
   std::string qos_file;
   std::string expect_delay = "0";
   bool status_line_on = false;
+  bool take_control = false;
+  std::int64_t take_control_sent_ns = -1;
   std::string device_timeout = "50ms";
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
@@ -74,6 +76,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_flag("--anchor-on-status", spec.anchor_on_first_status,
                "hold until the machine reports and start the virtual tool there (a restarted station)");
+  cli.add_flag("--take-control", take_control,
+               "take control of a machine another station drives: it holds, and this station starts where it "
+               "rests (implies --anchor-on-status)");
   cli.add_flag("--status-line", status_line_on, "print one live status line while running");
   cli.add_option("--device-timeout", device_timeout,
                  "a device call blocking this long is a dead device (force zero, tool held until re-armed); "
@@ -82,6 +87,7 @@ int main(int argc, char** argv) {
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
+  if (take_control) spec.anchor_on_first_status = true;
 
   spdlog::set_level(spdlog::level::from_str(log_level));
   std::unique_ptr<StationRun> run;
@@ -160,6 +166,7 @@ int main(int argc, char** argv) {
   }
   try {
     run = make_run(spec);
+    if (dds) run->app->analysis_loop().set_own_controller_id(dds->controller_id());
     watched.attach(&run->app->inbox());
   } catch (const std::exception& e) {
     spdlog::error("operator_station: {}", e.what());
@@ -187,6 +194,19 @@ int main(int argc, char** argv) {
       }
       std::fprintf(stdout, "\n");
     });
+  }
+  if (dds && take_control) {
+    // Asked for once the loops are ready to take over: the machine holds,
+    // reports itself at rest under this station's control, and the analysis
+    // loop opens its first session there.
+    Command c;
+    c.machine_id = spec.machine_id;
+    c.command_id = 1;
+    c.type = CommandType::take_control;
+    c.flag = true;
+    take_control_sent_ns = SteadyClock().now().ns;
+    dds->send_command(c);
+    spdlog::info("asked machine {} for control: it holds, and this station starts where it rests", spec.machine_id);
   }
   try {
     run->run();
@@ -245,6 +265,12 @@ int main(int argc, char** argv) {
                     {"peer_lost", ls.peer_lost},
                     {"first_lost_mono_s", watched.first_lost_mono_s()},
                     {"machine_state_last_seen", std::string(to_string(watched.machine_state()))}};
+    // Take-over: from the request to the machine reporting this station's
+    // first session running, on this station's clock alone.
+    const std::int64_t confirmed_ns = run->app->analysis_loop().stats().first_confirmed_ns;
+    if (take_control_sent_ns >= 0) {
+      extra["handover_s"] = confirmed_ns >= 0 ? static_cast<double>(confirmed_ns - take_control_sent_ns) * 1e-9 : -1.0;
+    }
   }
   const std::string summary = run->app->summary_json(extra.dump());
   if (!summary_file.empty()) {

@@ -41,6 +41,7 @@ void AnalysisLoop::hold_for(WaitCause cause, std::int64_t after_ns) noexcept {
       case WaitCause::link: ++stats_.holds_link; break;
       case WaitCause::machine_hold: ++stats_.holds_machine; break;
       case WaitCause::operator_action: ++stats_.holds_operator; break;
+      case WaitCause::other_station: ++stats_.holds_other; break;
       case WaitCause::none: break;
     }
     recovering_ = true;
@@ -60,12 +61,22 @@ bool needs_operator(MachineState s, Reason r) {
 }
 }  // namespace
 
+bool AnalysisLoop::other_controls(const StatusSnapshot& st) const noexcept {
+  const std::uint64_t own = own_id_.load(std::memory_order_acquire);
+  return own != 0 && st.controller_id != 0 && st.controller_id != own;
+}
+
 bool AnalysisLoop::stream_stopped(const StatusSnapshot& st) noexcept {
   const auto ms = static_cast<MachineState>(st.state);
   const auto why = static_cast<Reason>(st.reason);
+  if (other_controls(st)) {
+    hold_for(WaitCause::other_station, st.rx_ns);
+    return true;
+  }
   // Only a status sent after the machine saw this session says anything about it.
   const bool fresh = st.seen_session == session_;
   if (st.session == session_ && ms == MachineState::running) {
+    if (!confirmed_ && stats_.first_confirmed_ns < 0) stats_.first_confirmed_ns = st.rx_ns;
     confirmed_ = true;
     return false;
   }
@@ -92,7 +103,7 @@ bool AnalysisLoop::stream_stopped(const StatusSnapshot& st) noexcept {
 
 bool AnalysisLoop::anchorable(const StatusSnapshot& st) const noexcept {
   const auto ms = static_cast<MachineState>(st.state);
-  if (st.count == 0 || st.rx_ns < reanchor_after_ns_ || !st.at_rest) return false;
+  if (st.count == 0 || st.rx_ns < reanchor_after_ns_ || !st.at_rest || other_controls(st)) return false;
   if (!(ms == MachineState::ready || ms == MachineState::hold) || needs_operator(ms, static_cast<Reason>(st.reason))) {
     return false;
   }
@@ -192,8 +203,10 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
     // restarted, un-homed machine (DISABLED, NEEDS_HOME) or a faulted one
     // reports a position that means nothing, and a moving one a position it
     // has already left, so the tool stays held until such a status comes.
-    if (new_status && needs_operator(static_cast<MachineState>(last_status_.state),
-                                     static_cast<Reason>(last_status_.reason))) {
+    if (new_status && other_controls(last_status_)) {
+      wait_cause_.store(static_cast<std::uint8_t>(WaitCause::other_station), std::memory_order_release);
+    } else if (new_status && needs_operator(static_cast<MachineState>(last_status_.state),
+                                            static_cast<Reason>(last_status_.reason))) {
       wait_cause_.store(static_cast<std::uint8_t>(WaitCause::operator_action), std::memory_order_release);
     }
     if (anchorable(last_status_)) {

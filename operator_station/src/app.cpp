@@ -162,6 +162,7 @@ void OperatorStationApp::on_status(const MachineStatus& st, MonoTime rx_time) no
   s.session = st.session_id;
   s.last_sequence = st.last_sequence;
   s.seen_session = st.seen_session;
+  s.controller_id = st.controller_id;
   s.playout_latency_s = st.playout_latency_s;
   status_.store(s);
 }
@@ -307,6 +308,7 @@ std::string OperatorStationApp::display_line() const {
       return "MACHINE HOLD (" + std::string(to_string(analysis_->machine_reason_seen())) +
              "): virtual tool held until the machine is at rest";
     case WaitCause::operator_action: return "OPERATOR ACTION NEEDED: " + awaiting_operator();
+    case WaitCause::other_station: return "OBSERVING: another station controls the machine";
     case WaitCause::none: break;
   }
   if (haptic_->faulted()) return "DEVICE FAULT: force zero, virtual tool held";
@@ -333,6 +335,9 @@ void OperatorStationApp::watch_display() {
                      to_string(analysis_->machine_reason_seen()));
         break;
       case WaitCause::operator_action: spdlog::error("OPERATOR ACTION NEEDED: {}", awaiting_operator()); break;
+      case WaitCause::other_station:
+        spdlog::warn("OBSERVING: another station controls the machine; the virtual tool is held");
+        break;
       case WaitCause::none:
         spdlog::info("re-anchored to the machine's reported rest position, new session {}", analysis_->session());
         break;
@@ -409,7 +414,8 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
                     {{"link", as.holds_link},
                      {"machine", as.holds_machine},
                      {"refused_at_start", as.holds_refused},
-                     {"operator", as.holds_operator}}},
+                     {"operator", as.holds_operator},
+                     {"other_station", as.holds_other}}},
                    {"recoveries", as.recoveries},
                    {"awaiting_operator", awaiting_operator()},
                    {"flag_steps", flags}};

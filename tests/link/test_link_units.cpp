@@ -443,7 +443,7 @@ TEST(LinkConvert, CommandAndAckValidation) {
   EXPECT_EQ(back.command_id, 42u);
   EXPECT_EQ(back.type, CommandType::home);
   EXPECT_EQ(back.p_M, c.p_M);
-  w.type(static_cast<std::uint8_t>(CommandType::estop) + 1);
+  w.type(static_cast<std::uint8_t>(CommandType::release_control) + 1);
   EXPECT_EQ(from_wire(w, 3, back), WireError::bad_enum);
   EXPECT_EQ(back.type, CommandType::home);  // untouched on error
 

@@ -150,5 +150,45 @@ TEST(Ownership, AStreamsLatePointsCannotReopenItAfterAHold) {
   EXPECT_EQ(h.core().status().seen_session, 8u);
 }
 
+TEST(Ownership, ATakeOverHoldsTheMachineAndTheNewControllerStartsWhereItRests) {
+  Harness h(sherline());
+  stream_with(h, 7, 30, [](int, const MachinePoint&) {});
+  ASSERT_EQ(h.core().state(), MachineState::running);
+  EXPECT_EQ(h.core().status().controller_id, controller_id(kStation));
+  // Asking is not taking: without the take-over flag the request is refused.
+  EXPECT_FALSE(command_from(h, kStranger, CommandType::take_control).accepted);
+  EXPECT_EQ(h.core().state(), MachineState::running);
+  const CommandAck a = command_from(h, kStranger, CommandType::take_control, {}, true);
+  EXPECT_TRUE(a.accepted);
+  EXPECT_EQ(h.core().state(), MachineState::hold);
+  EXPECT_EQ(h.core().status().reason, Reason::control_handed_over);
+  EXPECT_EQ(h.core().status().controller_id, controller_id(kStranger));
+  h.run_for(0.5);
+  ASSERT_TRUE(h.core().status().at_rest);
+  // The old controller now observes: its points and commands are refused.
+  const MachinePoint here = h.core().commanded_p_M();
+  h.inbox().on_setpoint(sp_at(kStation, 8, 1, here), h.now());
+  h.tick();
+  EXPECT_EQ(h.core().state(), MachineState::hold);
+  EXPECT_FALSE(command_from(h, kStationCommands, CommandType::resume).accepted);
+  // The new one opens its session where the machine rests.
+  h.inbox().on_setpoint(sp_at(kStranger, 9, 1, here), h.now());
+  h.tick();
+  EXPECT_EQ(h.core().state(), MachineState::running);
+  EXPECT_EQ(h.core().status().session_id, 9u);
+  EXPECT_EQ(h.rejected(Reason::jump_at_stream_start), 0u);
+}
+
+TEST(Ownership, ReleasingControlHoldsAndFreesTheMachine) {
+  Harness h(sherline());
+  stream_with(h, 7, 30, [](int, const MachinePoint&) {});
+  EXPECT_FALSE(command_from(h, kStranger, CommandType::release_control).accepted) << "only the controller releases";
+  EXPECT_TRUE(command_from(h, kStationCommands, CommandType::release_control).accepted);
+  EXPECT_EQ(h.core().state(), MachineState::hold);
+  EXPECT_EQ(h.core().status().controller_id, 0u);
+  EXPECT_TRUE(command_from(h, kStranger, CommandType::take_control).accepted) << "a free machine is anyone's";
+  EXPECT_EQ(h.core().status().controller_id, controller_id(kStranger));
+}
+
 }  // namespace
 }  // namespace telemill::machine_site::test

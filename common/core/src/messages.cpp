@@ -41,6 +41,7 @@ std::string_view to_string(Reason r) {
     case Reason::playout_overflow: return "playout buffer full";
     case Reason::inside_stencil: return "move enters the part (machine guard)";
     case Reason::foreign_writer: return "from a writer that does not own the session";
+    case Reason::control_handed_over: return "control handed over";
     case Reason::count_: break;
   }
   return "unknown";
@@ -57,6 +58,8 @@ std::string_view to_string(CommandType c) {
     case CommandType::resume: return "resume";
     case CommandType::reset: return "reset";
     case CommandType::estop: return "estop";
+    case CommandType::take_control: return "take_control";
+    case CommandType::release_control: return "release_control";
   }
   return "unknown";
 }

@@ -7,7 +7,7 @@ namespace telemill::link {
 namespace {
 
 constexpr std::uint8_t kMachineStateMax = static_cast<std::uint8_t>(MachineState::estop);
-constexpr std::uint8_t kCommandTypeMax = static_cast<std::uint8_t>(CommandType::estop);
+constexpr std::uint8_t kCommandTypeMax = static_cast<std::uint8_t>(CommandType::release_control);
 
 bool finite(double v) {
   return std::isfinite(v);
@@ -109,6 +109,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
   out.session_id(st.session_id);
   out.last_sequence(st.last_sequence);
   out.seen_session(st.seen_session);
+  out.controller_id(st.controller_id);
   out.playout_depth(st.playout_depth);
   out.playout_latency_s(st.playout_latency_s);
   out.max_tracking_error_mm(st.max_tracking_error_mm);
@@ -149,6 +150,7 @@ WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t exp
   st.session_id = in.session_id();
   st.last_sequence = in.last_sequence();
   st.seen_session = in.seen_session();
+  st.controller_id = in.controller_id();
   st.playout_depth = in.playout_depth();
   st.playout_latency_s = in.playout_latency_s();
   st.max_tracking_error_mm = in.max_tracking_error_mm();

@@ -180,6 +180,13 @@ void DomainSession::stop_impairment() noexcept {
   if (impairment_) impairment_->stop();
 }
 
+Origin DomainSession::origin() const noexcept {
+  Origin o;
+  const auto& prefix = participant_->guid().guidPrefix;
+  for (std::size_t i = 0; i < 12; ++i) o.guid[i] = prefix.value[i];
+  return o;
+}
+
 void DomainSession::fail(const std::string& what) const {
   throw std::runtime_error("link: " + what + " (QoS file '" + qos_file_ + "')");
 }

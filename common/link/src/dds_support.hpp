@@ -152,6 +152,8 @@ class DomainSession {
   // Joins the impairment worker; call before any entity is deleted.
   void stop_impairment() noexcept;
   LinkImpairment* impairment() const noexcept { return impairment_.get(); }
+  // This participant as the peer sees it in a sample's writer GUID (entity id zero).
+  Origin origin() const noexcept;
   const std::string& qos_file() const { return qos_file_; }
   [[noreturn]] void fail(const std::string& what) const;
 

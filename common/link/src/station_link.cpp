@@ -208,6 +208,10 @@ bool StationLink::wait_for_peer(std::chrono::nanoseconds timeout) const {
   return detail::wait_for_peer(impl_->monitor, impl_->command_watch, impl_->setpoint_watch, timeout);
 }
 
+std::uint64_t StationLink::controller_id() const noexcept {
+  return telemill::controller_id(impl_->session.origin());
+}
+
 LinkQuality StationLink::link_quality() const {
   return impl_->monitor.quality();
 }

@@ -336,14 +336,17 @@ void MachineCore::handle_command(const Command& cmd, MonoTime now) noexcept {
   // An e-stop is obeyed from any participant that may write commands, as a
   // plant's e-stop buttons are chained; everything else only from the
   // controlling participant, or from the first to command a free machine.
-  if (cmd.type != CommandType::estop && has_controller_ && !cmd.origin.same_participant(controller_) &&
-      cmd.machine_id == cfg_.machine_id) {
+  const bool anyone = cmd.type == CommandType::estop || cmd.type == CommandType::take_control;
+  if (!anyone && has_controller_ && !cmd.origin.same_participant(controller_) && cmd.machine_id == cfg_.machine_id) {
     count_refusal(Reason::foreign_writer);
     ack.accepted = false;
     ack.reason = Reason::foreign_writer;
   } else {
     ack = apply_command(cmd, now);
-    if (ack.accepted && cmd.type != CommandType::estop && !has_controller_) bind_controller(cmd.origin);
+    if (ack.accepted && !has_controller_ && cmd.type != CommandType::estop &&
+        cmd.type != CommandType::release_control) {
+      bind_controller(cmd.origin);
+    }
   }
   ack.machine_id = cfg_.machine_id;
   ack.command_id = cmd.command_id;
@@ -368,6 +371,23 @@ CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept
 
   switch (cmd.type) {
     case CommandType::estop: enter_stop_state(MachineState::estop, Reason::operator_estop, now); return accept();
+
+    case CommandType::take_control:
+      if (!has_controller_ || cmd.origin.same_participant(controller_)) {
+        bind_controller(cmd.origin);
+        return accept();
+      }
+      // Only by an explicit take-over: the machine holds on the path the
+      // old controller proved free, and the new one anchors where it rests.
+      if (!cmd.flag) return refuse(Reason::foreign_writer);
+      enter_hold(Reason::control_handed_over, now);
+      bind_controller(cmd.origin);
+      return accept();
+
+    case CommandType::release_control:
+      enter_hold(Reason::control_handed_over, now);
+      has_controller_ = false;
+      return accept();
 
     case CommandType::enable:
       if (state_ == MachineState::estop || state_ == MachineState::fault) return refuse(Reason::wrong_state);
@@ -506,6 +526,7 @@ void MachineCore::fill_status(MonoTime now) noexcept {
   s.session_id = validator_.session();
   s.last_sequence = traj_.last_sequence();
   s.seen_session = seen_session_;
+  s.controller_id = has_controller_ ? controller_id(controller_) : 0;
   s.playout_depth = static_cast<std::uint32_t>(playout_.size());
   s.playout_latency_s = latency_s_;
   s.max_tracking_error_mm = max_tracking_error_mm_;

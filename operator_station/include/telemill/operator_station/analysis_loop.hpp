@@ -58,6 +58,8 @@ struct AnalysisStats {
   std::uint64_t holds_machine{0};   // the machine reported it stopped this session
   std::uint64_t holds_refused{0};   // the machine refused the session's first point
   std::uint64_t holds_operator{0};  // the machine needs an operator (e-stop, fault, homing, feed hold)
+  std::uint64_t holds_other{0};     // another station took control
+  std::int64_t first_confirmed_ns{-1};  // when the machine first reported running one of this station's sessions
   std::uint64_t recoveries{0};
   std::uint64_t flag_counts[6]{};  // per LimiterFlag bit
   std::uint64_t grip_read_misses{0};
@@ -75,7 +77,8 @@ enum class WaitCause : std::uint8_t {
   none,
   link,            // link lost: waiting for it to return and the machine to report at rest
   machine_hold,    // the machine holds: waiting for it to come to rest
-  operator_action  // the machine needs an operator: e-stop reset, fault reset, homing, feed-hold resume
+  operator_action,  // the machine needs an operator: e-stop reset, fault reset, homing, feed-hold resume
+  other_station     // another station controls the machine: this one observes
 };
 
 class AnalysisLoop {
@@ -109,6 +112,9 @@ class AnalysisLoop {
   // alone, less the machine's playout latency: the link's round trip plus up
   // to one status period, with no clock agreement between the hosts.
   const DurationHistogram& round_trip() const noexcept { return round_trip_; }
+  // This station's participant as the machine names its controller
+  // (telemill::controller_id); 0 where the transport has no such identity.
+  void set_own_controller_id(std::uint64_t id) noexcept { own_id_.store(id, std::memory_order_release); }
   double period_s() const noexcept { return setup_.period_s; }
 
  private:
@@ -145,6 +151,8 @@ class AnalysisLoop {
   bool confirmed_{false};           // the machine has reported running session_
   bool recovering_{false};          // the pending re-anchor follows a stop of the stream
   bool need_fresh_{false};          // anchor only on a status that saw session_
+  std::atomic<std::uint64_t> own_id_{0};
+  bool other_controls(const StatusSnapshot& st) const noexcept;
   std::uint64_t last_status_count_{0};
   std::atomic<std::uint8_t> wait_cause_{0};
   std::atomic<std::uint8_t> machine_state_seen_{0};

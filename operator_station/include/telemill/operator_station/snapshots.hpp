@@ -98,6 +98,7 @@ struct StatusSnapshot {
   std::uint64_t session{0};
   std::uint64_t last_sequence{0};
   std::uint64_t seen_session{0};
+  std::uint64_t controller_id{0};
   double playout_latency_s{0.0};
 };
 

@@ -36,6 +36,18 @@ struct Origin {
   friend bool operator==(const Origin&, const Origin&) = default;
 };
 
+// A participant's 64-bit name for status and displays (FNV-1a of its 12-byte
+// prefix); 0 for an unknown origin.
+inline std::uint64_t controller_id(const Origin& o) noexcept {
+  bool any = false;
+  std::uint64_t h = 14695981039346656037ull;
+  for (std::size_t i = 0; i < 12; ++i) {
+    any = any || o.guid[i] != 0;
+    h = (h ^ o.guid[i]) * 1099511628211ull;
+  }
+  return any ? (h == 0 ? 1 : h) : 0;
+}
+
 // One point of the virtual tool's path, sent once per analysis period.
 struct Setpoint {
   Origin origin{};                 // filled by the receiving transport, never sent
@@ -91,7 +103,8 @@ enum class Reason : std::uint8_t {
   playout_overflow,  // accepted setpoint would not fit the playout buffer
   inside_stencil,    // the machine's own guard found the move entering the part
   foreign_writer,    // from a writer other than the one that owns the session or the machine
-  count_             // keep last
+  control_handed_over,  // another station took control, or the controller released it
+  count_                // keep last
 };
 constexpr std::size_t kReasonCount = static_cast<std::size_t>(Reason::count_);
 
@@ -105,6 +118,9 @@ enum class CommandType : std::uint8_t {
   resume,
   reset,
   estop,
+  // Control of the machine (docs/link.md, "One operator in control").
+  take_control,     // flag: take it from another station (the machine holds first)
+  release_control,  // the controlling station hands the machine back (it holds)
 };
 
 struct Command {
@@ -150,6 +166,8 @@ struct MachineStatus {
   // begun or refused: a station knows a status was sent after its newest
   // session arrived when this names it.
   std::uint64_t seen_session{0};
+  // The controlling participant (controller_id() of its origin), 0 when none.
+  std::uint64_t controller_id{0};
   std::uint32_t playout_depth{0};
   double playout_latency_s{0.0};
   double max_tracking_error_mm{0.0};

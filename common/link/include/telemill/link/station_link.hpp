@@ -49,6 +49,8 @@ class StationLink final : public SetpointSink, public CommandSink {
   bool wait_for_peer(std::chrono::nanoseconds timeout) const;
 
   LinkStats stats() const noexcept;
+  // This station as a machine names its controller (telemill::controller_id).
+  std::uint64_t controller_id() const noexcept;
   // The link as measured from the peer's heartbeats (see link_quality.hpp).
   LinkQuality link_quality() const;
   // The impairment layer, when there is one (see LinkOptions::impairment_layer).
