@@ -68,6 +68,7 @@ class WatchedInbox final : public MachineInbox {
   void on_command(const Command& cmd, MonoTime rx) noexcept override { next_.on_command(cmd, rx); }
   void on_peer_alive(bool alive, MonoTime at) noexcept override;
   void on_link_quality(const LinkQuality& q) noexcept override { next_.on_link_quality(q); }
+  void on_peer_lost(const Origin& participant, MonoTime at) noexcept override { next_.on_peer_lost(participant, at); }
   // CLOCK_MONOTONIC seconds of the first loss, or -1.
   double first_lost_mono_s() const noexcept;
 

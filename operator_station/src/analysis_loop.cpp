@@ -209,12 +209,25 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
                                             static_cast<Reason>(last_status_.reason))) {
       wait_cause_.store(static_cast<std::uint8_t>(WaitCause::operator_action), std::memory_order_release);
     }
-    if (anchorable(last_status_)) {
-      // Re-anchor to where the machine says it is; the grip maps onto that
-      // point, so neither the tool nor the force jumps. A new stream starts.
-      vt_.p_M = MachinePoint(vec(last_status_.motor_M));
-      vt_.step_M = MachineVec{};
-      vt_.flags = 0;
+    VirtualTool at_rest = vt_;
+    at_rest.p_M = MachinePoint(vec(last_status_.path_M));
+    at_rest.step_M = MachineVec{};
+    at_rest.flags = 0;
+    const bool may_anchor = anchorable(last_status_);
+    // The station drives only from a point its own model calls free: a
+    // machine resting inside the part or outside the envelope (moved by
+    // hand, or homed elsewhere) must be cleared by an operator first.
+    const bool free_here = !may_anchor || model_.check_state(at_rest, setup_.period_s) == Status::ok;
+    if (may_anchor && !free_here && new_status) {
+      ++stats_.anchors_refused;
+      anchor_refused_.store(true, std::memory_order_release);
+      wait_cause_.store(static_cast<std::uint8_t>(WaitCause::operator_action), std::memory_order_release);
+    }
+    if (may_anchor && free_here) {
+      // Re-anchor to the point the machine's path rests at; the grip maps
+      // onto it, so neither the tool nor the force jumps. A new stream starts.
+      vt_ = at_rest;
+      anchor_refused_.store(false, std::memory_order_release);
       if (g.valid) {
         map_.anchor(grip_H, vt_.p_M);
         anchored_epoch_ = g.epoch;

@@ -156,6 +156,7 @@ void OperatorStationApp::on_status(const MachineStatus& st, MonoTime rx_time) no
   s.rx_ns = rx_time.ns;
   s.motor_M = xyz(st.motor_p_M.v);
   s.table_M = xyz(st.table_p_M.v);
+  s.path_M = xyz(st.path_p_M.v);
   s.state = static_cast<std::uint8_t>(st.state);
   s.reason = static_cast<std::uint8_t>(st.reason);
   s.at_rest = st.at_rest;
@@ -287,6 +288,10 @@ void OperatorStationApp::send_machine_command(Command cmd) noexcept {
 
 std::string OperatorStationApp::awaiting_operator() const {
   if (analysis_->wait_cause() != WaitCause::operator_action) return "";
+  if (analysis_->anchor_refused()) {
+    return "machine rests where this station's model may not start (inside the part or outside the envelope): an "
+           "operator must move it clear and home it";
+  }
   const MachineState s = analysis_->machine_state_seen();
   const Reason r = analysis_->machine_reason_seen();
   std::string what;
@@ -416,6 +421,7 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
                      {"refused_at_start", as.holds_refused},
                      {"operator", as.holds_operator},
                      {"other_station", as.holds_other}}},
+                   {"anchors_refused", as.anchors_refused},
                    {"recoveries", as.recoveries},
                    {"awaiting_operator", awaiting_operator()},
                    {"flag_steps", flags}};

@@ -43,6 +43,7 @@ void LoopbackMill::send_setpoint(const Setpoint& sp) noexcept {
   status_.reason = Reason::none;
   status_.motor_p_M = ring_[played % ring_.size()];
   status_.table_p_M = status_.motor_p_M;
+  status_.path_p_M = status_.motor_p_M;
   status_.session_id = sp.session_id;
   status_.seen_session = sp.session_id;
   status_.last_sequence = sp.sequence;
@@ -60,6 +61,7 @@ void LoopbackMill::publish_status() noexcept {
     status_.reason = Reason::stream_starved;
     status_.motor_p_M = prev_.p_M;
     status_.table_p_M = prev_.p_M;
+    status_.path_p_M = prev_.p_M;
     status_.at_rest = true;
   }
   report();

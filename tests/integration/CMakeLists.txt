@@ -32,3 +32,9 @@ telemill_add_gtest(test_integration_hard_links
   LABELS "integration;slow"
   TIMEOUT 600
   SERIAL)
+telemill_add_gtest(test_integration_handover
+  SOURCES test_handover.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 300
+  SERIAL)

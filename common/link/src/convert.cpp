@@ -106,6 +106,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
   out.reason(static_cast<std::uint8_t>(st.reason));
   out.table_p_M(wire_point(st.table_p_M));
   out.motor_p_M(wire_point(st.motor_p_M));
+  out.path_p_M(wire_point(st.path_p_M));
   out.session_id(st.session_id);
   out.last_sequence(st.last_sequence);
   out.seen_session(st.seen_session);
@@ -133,7 +134,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
 WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t expected_machine_id, MachineStatus& out) {
   if (in.machine_id() != expected_machine_id) return WireError::wrong_machine;
   if (!valid_state(in.state()) || !valid_reason(in.reason())) return WireError::bad_enum;
-  if (!finite(in.table_p_M()) || !finite(in.motor_p_M()) || !finite(in.playout_latency_s()) ||
+  if (!finite(in.table_p_M()) || !finite(in.motor_p_M()) || !finite(in.path_p_M()) || !finite(in.playout_latency_s()) ||
       !finite(in.max_tracking_error_mm()) || !finite(in.spindle_rpm())) {
     return WireError::non_finite;
   }
@@ -147,6 +148,7 @@ WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t exp
   st.reason = static_cast<Reason>(in.reason());
   st.table_p_M = core_point(in.table_p_M());
   st.motor_p_M = core_point(in.motor_p_M());
+  st.path_p_M = core_point(in.path_p_M());
   st.session_id = in.session_id();
   st.last_sequence = in.last_sequence();
   st.seen_session = in.seen_session();

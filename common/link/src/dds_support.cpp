@@ -240,24 +240,75 @@ std::uint64_t random_incarnation() {
 }  // namespace
 
 PeerMonitor::PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, std::chrono::nanoseconds min_lease,
-                         LinkCounters& counters, Report report, QualityReport quality)
+                         LinkCounters& counters, Report report, bool single_peer, QualityReport quality,
+                         LostReport lost)
     : machine_id_(machine_id),
       period_(period),
       incarnation_(random_incarnation()),
       counters_(counters),
       report_(std::move(report)),
+      single_peer_(single_peer),
       quality_report_(std::move(quality)),
+      lost_report_(std::move(lost)),
       min_lease_ns_(min_lease.count()),
-      estimator_(min_lease.count(), min_lease.count()) {}
+      max_lease_ns_(min_lease.count()) {}
 
 void PeerMonitor::set_max_lease(std::chrono::nanoseconds lease) noexcept {
   std::lock_guard<std::mutex> lk(mu_);
-  estimator_ = LinkQualityEstimator(min_lease_ns_, lease.count());
+  max_lease_ns_ = lease.count();
 }
 
 LinkQuality PeerMonitor::quality() const {
   std::lock_guard<std::mutex> lk(mu_);
-  return estimator_.quality();
+  // The worst of the live writers: what a playout latency must cover.
+  LinkQuality worst;
+  for (const PeerWriter& p : peers_) {
+    if (!p.used || !p.alive) continue;
+    const LinkQuality q = p.estimator.quality();
+    if (worst.heartbeats == 0 || q.delay_spread_ns > worst.delay_spread_ns) worst.delay_spread_ns = q.delay_spread_ns;
+    worst.max_gap_ns = std::max(worst.max_gap_ns, q.max_gap_ns);
+    worst.stale_after_ns = std::max(worst.stale_after_ns, q.stale_after_ns);
+    worst.heartbeats = std::max(worst.heartbeats, q.heartbeats);
+  }
+  return worst;
+}
+
+PeerMonitor::PeerWriter& PeerMonitor::writer_slot(const Origin& w) noexcept {
+  PeerWriter* free_slot = nullptr;
+  PeerWriter* oldest = &peers_[0];
+  for (PeerWriter& p : peers_) {
+    if (p.used && p.writer == w) return p;
+    if (!p.used && free_slot == nullptr) free_slot = &p;
+    if (!p.alive && (oldest->alive || p.last_rx_ns < oldest->last_rx_ns)) oldest = &p;
+  }
+  PeerWriter& p = free_slot != nullptr ? *free_slot : *oldest;
+  p = PeerWriter{};
+  p.used = true;
+  p.writer = w;
+  p.estimator = LinkQualityEstimator(min_lease_ns_, max_lease_ns_);
+  return p;
+}
+
+void PeerMonitor::lose(PeerWriter& p, std::int64_t now_ns) {
+  if (!p.alive) return;
+  p.alive = false;
+  Origin participant = p.writer;
+  for (std::size_t i = 12; i < 16; ++i) participant.guid[i] = 0;
+  if (lost_report_) lost_report_(participant, MonoTime{now_ns});
+  bool others = false;
+  for (const PeerWriter& q : peers_) others = others || (q.used && q.alive);
+  if (single_peer_ && others && alive_.load(std::memory_order_relaxed)) {
+    // The one peer there is came back as another writer before the old one
+    // went: it restarted. Say so.
+    LinkCounters::inc(counters_.peer_restarts);
+    set_alive(false);
+  }
+}
+
+void PeerMonitor::update_alive() {
+  bool any = false;
+  for (const PeerWriter& p : peers_) any = any || (p.used && p.alive);
+  set_alive(alive_writers_ > 0 && any);
 }
 
 PeerMonitor::~PeerMonitor() {
@@ -292,16 +343,20 @@ void PeerMonitor::run() {
     if (writer_ != nullptr && writer_->write(&hb)) LinkCounters::inc(counters_.heartbeats_sent);
     next += period_;
     lk.lock();
-    // The peer's heartbeats stopped for longer than this link's own gaps
+    // A writer's heartbeats stopped for longer than this link's own gaps
     // explain: lost, before the DDS lease (the hard bound) would say so.
-    if (alive_.load(std::memory_order_relaxed) && estimator_.stale(steady_ns())) {
-      LinkCounters::inc(counters_.peer_stale);
-      set_alive(false);
+    const std::int64_t now_ns = steady_ns();
+    for (PeerWriter& p : peers_) {
+      if (p.used && p.alive && p.estimator.stale(now_ns)) {
+        LinkCounters::inc(counters_.peer_stale);
+        lose(p, now_ns);
+      }
     }
+    update_alive();
     if (quality_report_ && std::chrono::steady_clock::now() >= next_quality) {
       next_quality += std::chrono::seconds(1);
-      const LinkQuality q = estimator_.quality();
       lk.unlock();
+      const LinkQuality q = quality();
       quality_report_(q);
       lk.lock();
     }
@@ -325,7 +380,15 @@ bool PeerMonitor::wait_alive(std::chrono::nanoseconds timeout) const {
 void PeerMonitor::on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) {
   std::lock_guard<std::mutex> lk(mu_);
   alive_writers_ = s.alive_count;
-  set_alive(alive_writers_ > 0 && !estimator_.stale(steady_ns()));
+  if (s.alive_count_change < 0) {
+    // The DDS lease ran out for this writer (the hard bound).
+    Origin w;
+    for (std::size_t i = 0; i < 16; ++i) w.guid[i] = s.last_publication_handle.value[i];
+    for (PeerWriter& p : peers_) {
+      if (p.used && p.writer == w) lose(p, steady_ns());
+    }
+  }
+  update_alive();
 }
 
 void PeerMonitor::on_data_available(dds::DataReader* reader) {
@@ -339,15 +402,23 @@ void PeerMonitor::on_data_available(dds::DataReader* reader) {
     }
     LinkCounters::inc(counters_.heartbeats_received);
     const std::int64_t rx_ns = steady_ns();
+    Origin w;
+    const auto& g = info.sample_identity.writer_guid();
+    for (std::size_t i = 0; i < 12; ++i) w.guid[i] = g.guidPrefix.value[i];
+    for (std::size_t i = 0; i < 4; ++i) w.guid[12 + i] = g.entityId.value[i];
     std::lock_guard<std::mutex> lk(mu_);
-    if (peer_incarnation_ != 0 && hb.incarnation() != peer_incarnation_) {
-      // The peer restarted faster than its lease could expire: say so.
+    PeerWriter& p = writer_slot(w);
+    if (p.incarnation != 0 && hb.incarnation() != p.incarnation) {
+      // Another process behind the same writer id: a restart, said as one.
       LinkCounters::inc(counters_.peer_restarts);
+      lose(p, rx_ns);
       set_alive(false);
-      estimator_.restart();
+      p.estimator.restart();
     }
-    peer_incarnation_ = hb.incarnation();
-    estimator_.note(rx_ns, hb.sent_time_ns());
+    p.incarnation = hb.incarnation();
+    p.last_rx_ns = rx_ns;
+    p.estimator.note(rx_ns, hb.sent_time_ns());
+    p.alive = true;
     if (alive_writers_ > 0) set_alive(true);
   }
 }

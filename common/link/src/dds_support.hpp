@@ -169,19 +169,26 @@ class DomainSession {
 };
 
 // Writes this side's heartbeat at a fixed period from its own thread, and
-// watches the peer's: the peer is alive while its heartbeat writer's
-// MANUAL_BY_TOPIC liveliness holds (the QoS profile's lease, the hard bound)
-// and its heartbeats are not stale by the link's own measure (see
-// LinkQualityEstimator); a new incarnation (the peer restarted) is reported
-// as a loss followed by alive. The link's quality is handed to `quality`
-// about once a second, from the heartbeat thread.
+// watches the other side's heartbeat writers, each on its own: a writer is
+// alive while its MANUAL_BY_TOPIC liveliness holds (the QoS profile's lease,
+// the hard bound) and its heartbeats are not stale by the link's own measure
+// (a LinkQualityEstimator per writer). The peer side is alive while any of
+// its writers is. A writer lost is reported to `lost` with its participant
+// (a machine site with several stations needs to know which one went); with
+// `single_peer` (a station: one machine per id) a writer lost while another
+// lives means the peer restarted, and is reported as a loss followed by
+// alive, so a restart is never silent. The link's quality (the worst of the
+// live writers) goes to `quality` about once a second, from the heartbeat
+// thread.
 class PeerMonitor final : public dds::DataReaderListener {
  public:
   using Report = std::function<void(bool alive, MonoTime at)>;
   using QualityReport = std::function<void(const LinkQuality&)>;
+  using LostReport = std::function<void(const Origin& participant, MonoTime at)>;
 
   PeerMonitor(std::uint32_t machine_id, std::chrono::nanoseconds period, std::chrono::nanoseconds min_lease,
-              LinkCounters& counters, Report report, QualityReport quality = {});
+              LinkCounters& counters, Report report, bool single_peer, QualityReport quality = {},
+              LostReport lost = {});
   // The hard bound (the heartbeat reader's DDS lease); before start().
   void set_max_lease(std::chrono::nanoseconds lease) noexcept;
   LinkQuality quality() const;
@@ -207,24 +214,40 @@ class PeerMonitor final : public dds::DataReaderListener {
   }
 
  private:
+  // One heartbeat writer of the other side (all under mu_).
+  struct PeerWriter {
+    bool used{false};
+    bool alive{false};
+    Origin writer{};
+    std::uint64_t incarnation{0};
+    std::int64_t last_rx_ns{0};
+    LinkQualityEstimator estimator{0, 0};
+  };
+  static constexpr std::size_t kMaxPeerWriters = 8;
+
   void run();
   void set_alive(bool alive);  // under mu_
+  PeerWriter& writer_slot(const Origin& w) noexcept;
+  void lose(PeerWriter& p, std::int64_t now_ns);  // under mu_
+  void update_alive();                            // under mu_
 
   const std::uint32_t machine_id_;
   const std::chrono::nanoseconds period_;
   const std::uint64_t incarnation_;
   LinkCounters& counters_;
   Report report_;
+  const bool single_peer_;
   QualityReport quality_report_;
+  LostReport lost_report_;
   const std::int64_t min_lease_ns_;
+  std::int64_t max_lease_ns_;
   dds::DataWriter* writer_{nullptr};
-  LinkQualityEstimator estimator_;  // under mu_
 
   mutable std::mutex mu_;
   mutable std::condition_variable cv_;
   bool stop_{false};
   int alive_writers_{0};
-  std::uint64_t peer_incarnation_{0};
+  std::array<PeerWriter, kMaxPeerWriters> peers_{};
   std::atomic<bool> alive_{false};
   std::thread thread_;
 };

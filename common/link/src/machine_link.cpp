@@ -117,8 +117,9 @@ struct MachineLink::Impl {
       : opts(o),
         readers(o.machine_id, inbox, observer, counters),
         monitor(o.machine_id, o.heartbeat_period, o.peer_lease, counters,
-                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); },
-                [&inbox](const LinkQuality& q) { inbox.on_link_quality(q); }),
+                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }, /*single_peer=*/false,
+                [&inbox](const LinkQuality& q) { inbox.on_link_quality(q); },
+                [&inbox](const Origin& participant, MonoTime at) { inbox.on_peer_lost(participant, at); }),
         session(o, "telemill-machine-m" + std::to_string(o.machine_id)) {
     topics.create(session, o, kMachineHeartbeatTopic, kStationHeartbeatTopic);
 

@@ -77,7 +77,7 @@ struct StationLink::Impl {
         history(o.setpoint_history),
         readers(o.machine_id, inbox, counters),
         monitor(o.machine_id, o.heartbeat_period, o.peer_lease, counters,
-                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }),
+                [&inbox](bool alive, MonoTime at) { inbox.on_peer_alive(alive, at); }, /*single_peer=*/true),
         session(o, "telemill-station-m" + std::to_string(o.machine_id)) {
     topics.create(session, o, kStationHeartbeatTopic, kMachineHeartbeatTopic);
 

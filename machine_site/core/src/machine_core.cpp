@@ -79,6 +79,10 @@ void MachineCore::on_link_quality(const LinkQuality& q) noexcept {
   if (q.heartbeats >= 20) link_spread_ns_.store(q.delay_spread_ns, std::memory_order_release);
 }
 
+void MachineCore::on_peer_lost(const Origin& participant, MonoTime) noexcept {
+  if (!lost_rx_.try_push(participant)) inbox_overflow_.fetch_add(1, std::memory_order_relaxed);
+}
+
 void MachineCore::on_peer_alive(bool alive, MonoTime) noexcept {
   peer_alive_.store(alive, std::memory_order_release);
 }
@@ -127,6 +131,14 @@ Status MachineCore::step(MonoTime now) noexcept {
     has_controller_ = false;
   }
   peer_was_alive_ = alive;
+  // The controlling station lost while others (observers) live on.
+  Origin lost_station;
+  while (lost_rx_.try_pop(lost_station)) {
+    if (has_controller_ && lost_station.same_participant(controller_)) {
+      if (state_ == MachineState::running) enter_hold(Reason::link_lost, now);
+      has_controller_ = false;
+    }
+  }
 
   // 3. Commands first (an e-stop must not wait behind setpoints), then setpoints.
   RxCommand rc;
@@ -523,6 +535,7 @@ void MachineCore::fill_status(MonoTime now) noexcept {
   }
   s.table_p_M = MachinePoint(table);
   s.motor_p_M = MachinePoint(motor);
+  s.path_p_M = traj_.sample().p_M;
   s.session_id = validator_.session();
   s.last_sequence = traj_.last_sequence();
   s.seen_session = seen_session_;

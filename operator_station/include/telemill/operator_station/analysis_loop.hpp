@@ -59,6 +59,7 @@ struct AnalysisStats {
   std::uint64_t holds_refused{0};   // the machine refused the session's first point
   std::uint64_t holds_operator{0};  // the machine needs an operator (e-stop, fault, homing, feed hold)
   std::uint64_t holds_other{0};     // another station took control
+  std::uint64_t anchors_refused{0};  // at-rest statuses at a point the model does not call free
   std::int64_t first_confirmed_ns{-1};  // when the machine first reported running one of this station's sessions
   std::uint64_t recoveries{0};
   std::uint64_t flag_counts[6]{};  // per LimiterFlag bit
@@ -115,6 +116,8 @@ class AnalysisLoop {
   // This station's participant as the machine names its controller
   // (telemill::controller_id); 0 where the transport has no such identity.
   void set_own_controller_id(std::uint64_t id) noexcept { own_id_.store(id, std::memory_order_release); }
+  // Any thread: the machine rests at a point the model does not call free.
+  bool anchor_refused() const noexcept { return anchor_refused_.load(std::memory_order_acquire); }
   double period_s() const noexcept { return setup_.period_s; }
 
  private:
@@ -152,6 +155,7 @@ class AnalysisLoop {
   bool recovering_{false};          // the pending re-anchor follows a stop of the stream
   bool need_fresh_{false};          // anchor only on a status that saw session_
   std::atomic<std::uint64_t> own_id_{0};
+  std::atomic<bool> anchor_refused_{false};
   bool other_controls(const StatusSnapshot& st) const noexcept;
   std::uint64_t last_status_count_{0};
   std::atomic<std::uint8_t> wait_cause_{0};

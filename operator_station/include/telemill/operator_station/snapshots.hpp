@@ -92,6 +92,7 @@ struct StatusSnapshot {
   std::int64_t rx_ns{0};
   Xyz motor_M{};
   Xyz table_M{};
+  Xyz path_M{};            // the machine's commanded path: where a new session opens
   std::uint8_t state{0};   // MachineState
   std::uint8_t reason{0};  // Reason
   bool at_rest{false};

@@ -160,6 +160,10 @@ struct MachineStatus {
   Reason reason{Reason::none};
   MachinePoint table_p_M{};  // where the cutter really is relative to the work (simulator: after backlash)
   MachinePoint motor_p_M{};  // where the motors' step counts put it
+  // Where the commanded path is: at rest, exactly the point a new stream must
+  // open at (the last setpoint, or the last of the brake steps the station's
+  // guard checked), free of the part by the station's own test.
+  MachinePoint path_p_M{};
   std::uint64_t session_id{0};     // the session last begun (running, or the one a hold ended)
   std::uint64_t last_sequence{0};  // its last executed setpoint
   // The session of the newest setpoint from the controlling writer, whether

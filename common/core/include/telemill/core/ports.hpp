@@ -46,6 +46,9 @@ class MachineInbox {
   virtual void on_peer_alive(bool alive, MonoTime at) noexcept = 0;
   // The link as measured, about once a second (a transport that measures nothing never calls it).
   virtual void on_link_quality(const LinkQuality&) noexcept {}
+  // One station's liveliness was lost (its participant, entity id zero),
+  // whether or not other stations are still alive. Calls are serialized.
+  virtual void on_peer_lost(const Origin&, MonoTime) noexcept {}
 };
 
 class StationInbox {

@@ -50,6 +50,7 @@ class MachineCore final : public MachineInbox {
   void on_command(const Command& cmd, MonoTime rx_time) noexcept override;
   void on_peer_alive(bool alive, MonoTime at) noexcept override;
   void on_link_quality(const LinkQuality& q) noexcept override;
+  void on_peer_lost(const Origin& participant, MonoTime at) noexcept override;
   // A setpoint that a check in the receive path (the part guard) refused:
   // it takes its place in the stream as a rejection with `why`, so a stream
   // that carries it holds and never plays it. Same thread rules as
@@ -120,6 +121,7 @@ class MachineCore final : public MachineInbox {
   std::atomic<std::uint64_t> inbox_overflow_{0};
   std::atomic<bool> peer_alive_{true};
   std::atomic<std::int64_t> link_spread_ns_{-1};  // -1: not measured
+  SpscRing<Origin> lost_rx_{16};                  // stations whose liveliness was lost
 
   SetpointValidator validator_;
   PlayoutBuffer playout_;
