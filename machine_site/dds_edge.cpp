@@ -15,6 +15,8 @@ nlohmann::json LatencyObserver::json() const {
   return {{"count", latency_ns_.size()},
           {"not_kept", not_kept_},
           {"recovered", recovered_},
+          {"opening", opening_},
+          {"future_stamp", future_stamp_},
           {"p50", q(0.5)},
           {"p99", q(0.99)},
           {"max", q(1.0)}};
@@ -39,6 +41,7 @@ nlohmann::json link_stats_json(const link::LinkStats& s) {
           {"recovered", s.setpoints_recovered},
           {"duplicates", s.setpoints_duplicate},
           {"missing", s.setpoints_missing},
+          {"samples_far_ahead", s.samples_far_ahead},
           {"commands_received", s.commands_received},
           {"status_sent", s.status_sent},
           {"status_dropped_local", s.status_dropped_local},

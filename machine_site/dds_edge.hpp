@@ -33,8 +33,15 @@ class TeeStatusSink final : public StatusSink {
   std::atomic<StatusSink*> remote_{nullptr};
 };
 
-// Write-to-receipt latency of every setpoint, on this host's monotonic clock
-// (meaningful when both processes share a host, as in the demo and tests).
+// Write-to-receipt latency of the setpoints seen for the first time, on this
+// host's monotonic clock (meaningful when both processes share a host, as in
+// the demo and tests). Only the newest point of a sample counts: a point
+// recovered from a later sample's history carries the write stamp of the
+// sample that was lost, and the sample that opens a writer's session here may
+// be an old one written again (the station's repeat of its last sample to a
+// machine that restarted), so neither measures the link. Duplicates never
+// reach the observer. A stamp later than its receipt cannot come from this
+// host's clock and is counted, not kept.
 // Called from one DDS thread; read after the link is gone. Keeps every
 // sample (exact percentiles); room for a day at 30 Hz is reserved up front,
 // beyond it samples are counted but not kept.
@@ -42,12 +49,17 @@ class LatencyObserver final : public link::SetpointObserver {
  public:
   LatencyObserver() { latency_ns_.reserve(kCapacity); }
   void on_setpoint_receipt(const link::SetpointReceipt& r) noexcept override {
-    if (latency_ns_.size() < kCapacity) {
+    if (r.recovered) {
+      ++recovered_;
+    } else if (r.opened) {
+      ++opening_;
+    } else if (r.rx_time_ns < r.write_time_ns) {
+      ++future_stamp_;
+    } else if (latency_ns_.size() < kCapacity) {
       latency_ns_.push_back(r.rx_time_ns - r.write_time_ns);
     } else {
       ++not_kept_;
     }
-    if (r.recovered) ++recovered_;
   }
   nlohmann::json json() const;
 
@@ -56,6 +68,8 @@ class LatencyObserver final : public link::SetpointObserver {
   std::vector<std::int64_t> latency_ns_;
   std::uint64_t not_kept_{0};
   std::uint64_t recovered_{0};
+  std::uint64_t opening_{0};
+  std::uint64_t future_stamp_{0};
 };
 
 // Passes everything on to the core's inbox and notes when the station was

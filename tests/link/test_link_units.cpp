@@ -15,6 +15,7 @@
 #include "telemill/link/guarded_types.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
+#include "telemill/link/link_stats.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/link/redundancy.hpp"
 
@@ -333,6 +334,54 @@ TEST(LinkRedundancy, AForeignWriterCannotPoisonTheLiveStreamsFilter) {
   EXPECT_EQ(f.accept(live, 7, 6, missing), SequenceFilter::Verdict::deliver);
   EXPECT_EQ(missing, 0u);
   EXPECT_EQ(f.accept(live, 7, 6, missing), SequenceFilter::Verdict::duplicate);
+}
+
+// A sequence number implausibly far ahead of its own stream (a flipped high
+// bit) is refused whole: it neither advances the filter nor counts as missing,
+// and the stream goes on as if it had never come.
+TEST(LinkRedundancy, AJumpNoHistoryCouldCoverIsRefusedWithoutMovingTheFilter) {
+  SequenceFilter f;
+  std::uint64_t missing = 0;
+  for (std::uint64_t s = 1; s <= 5; ++s) ASSERT_EQ(f.accept(kW, 7, s, missing), SequenceFilter::Verdict::deliver);
+  const std::uint64_t flipped = 6 | (std::uint64_t{1} << 63);
+  EXPECT_FALSE(f.plausible(kW, 7, flipped, flipped));
+  EXPECT_FALSE(f.plausible(kW, 7, 5 + SequenceFilter::kMaxPlausibleJump + 1, 5 + SequenceFilter::kMaxPlausibleJump + 1));
+  EXPECT_TRUE(f.plausible(kW, 7, 5 + SequenceFilter::kMaxPlausibleJump, 5 + SequenceFilter::kMaxPlausibleJump));
+  EXPECT_TRUE(f.plausible(kW, 7, 1000, 1000));  // a long but coverable gap is a gap
+  EXPECT_TRUE(f.plausible(kW, 7, 2, 4));        // old points: duplicates, not refused
+  // A sample spanning more than any history, even in a session not seen yet.
+  EXPECT_FALSE(f.plausible(kW, 8, 1, flipped));
+  EXPECT_TRUE(f.plausible(kW, 8, flipped - 15, flipped));  // a new session may start anywhere
+  // plausible() changed nothing: the next point follows on without a gap.
+  EXPECT_EQ(f.accept(kW, 7, 6, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(missing, 0u);
+  // A caller that skips the check still cannot make the count run away.
+  EXPECT_EQ(f.accept(kW, 7, flipped, missing), SequenceFilter::Verdict::deliver);
+  EXPECT_EQ(missing, SequenceFilter::kMaxPlausibleJump);
+}
+
+TEST(LinkRedundancy, OnlyASessionsSecondSampleOnIsKnown) {
+  SequenceFilter f;
+  Origin other;
+  other.guid[3] = 1;
+  std::uint64_t missing = 0;
+  EXPECT_FALSE(f.known(kW, 7));
+  f.accept(kW, 7, 1, missing);
+  EXPECT_TRUE(f.known(kW, 7));
+  EXPECT_FALSE(f.known(other, 7));
+  EXPECT_FALSE(f.known(kW, 8));
+}
+
+TEST(LinkCounters, AddsSaturateInsteadOfWrapping) {
+  LinkCounters c;
+  LinkCounters::inc(c.setpoints_missing, UINT64_MAX - 2);
+  LinkCounters::inc(c.setpoints_missing, 5);
+  EXPECT_EQ(c.snapshot(0).setpoints_missing, UINT64_MAX);
+  LinkCounters::inc(c.setpoints_missing);
+  EXPECT_EQ(c.snapshot(0).setpoints_missing, UINT64_MAX);
+  LinkCounters::inc(c.samples_far_ahead);
+  LinkCounters::inc(c.samples_far_ahead, 2);
+  EXPECT_EQ(c.snapshot(0).samples_far_ahead, 3u);
 }
 
 // Redundancy against the loss model itself: N-1 consecutive losses lose nothing.

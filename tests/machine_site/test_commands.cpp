@@ -242,5 +242,35 @@ TEST(Commands, DriveFaultNeedsResetAndHomingAgain) {
   EXPECT_EQ(cmd(CommandType::home, kHome).state_after, MachineState::ready);
 }
 
+// A sample from a writer that does not own the running session (its own
+// session id, or the live one far ahead) is refused without holding the
+// machine, and is not one of the stream's received setpoints: it shows only
+// under rejected[foreign_writer].
+TEST(Commands, AStrangersSetpointsAreRefusedUncountedAndDoNotHold) {
+  Harness h(sherline());
+  h.enable_and_home(kHome);
+  run_stream(h, 1, 1.0);
+  h.tick();  // takes the last one in
+  ASSERT_EQ(h.core().state(), MachineState::running);
+  EXPECT_EQ(h.counters().received, 30u);
+  Setpoint foreign_session = stream_sp(991, 1, h.core().commanded_p_M());
+  foreign_session.origin.guid[0] = 9;
+  Setpoint far_ahead = stream_sp(1, 1030, h.core().commanded_p_M());
+  far_ahead.origin.guid[0] = 9;
+  h.inbox().on_setpoint(foreign_session, h.now());
+  h.inbox().on_setpoint(far_ahead, h.now());
+  h.tick();
+  EXPECT_EQ(h.counters().received, 30u);
+  EXPECT_EQ(h.rejected(Reason::foreign_writer), 2u);
+  EXPECT_EQ(h.counters().rejected_total, 2u);
+  EXPECT_EQ(h.core().state(), MachineState::running);
+  EXPECT_EQ(h.counters().holds, 0u);
+  // The live stream plays out to its end: only its running dry holds.
+  h.run_for(1.5);
+  EXPECT_EQ(h.counters().executed, 30u);
+  EXPECT_EQ(h.counters().holds, 1u);
+  EXPECT_EQ(h.core().status().reason, Reason::stream_starved);
+}
+
 }  // namespace
 }  // namespace telemill::machine_site::test

@@ -59,6 +59,7 @@ LinkStats LinkCounters::snapshot(std::uint64_t payloads_refused) const noexcept 
   s.setpoints_recovered = g(setpoints_recovered);
   s.setpoints_duplicate = g(setpoints_duplicate);
   s.setpoints_missing = g(setpoints_missing);
+  s.samples_far_ahead = g(samples_far_ahead);
   s.status_sent = g(status_sent);
   s.status_dropped_local = g(status_dropped_local);
   s.acks_sent = g(acks_sent);

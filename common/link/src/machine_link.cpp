@@ -58,9 +58,15 @@ class MachineReaders final : public dds::DataReaderListener {
         LinkCounters::inc(e == WireError::wrong_machine ? c_.samples_wrong_machine : c_.samples_invalid);
         continue;
       }
-      LinkCounters::inc(c_.batches_received);
       const Origin writer = origin_of(info);
       const std::size_t n = batch_.count();
+      if (!filter_.plausible(writer, batch_.session_id(), batch_.history()[0].seq_no(),
+                             batch_.history()[n - 1].seq_no())) {
+        LinkCounters::inc(c_.samples_far_ahead);
+        continue;
+      }
+      LinkCounters::inc(c_.batches_received);
+      const bool joined = filter_.known(writer, batch_.session_id());
       for (std::size_t i = 0; i < n; ++i) {
         const auto& p = batch_.history()[i];
         std::uint64_t missing = 0;
@@ -77,7 +83,7 @@ class MachineReaders final : public dds::DataReaderListener {
         LinkCounters::inc(c_.setpoints_delivered);
         if (observer_ != nullptr) {
           observer_->on_setpoint_receipt(
-              SetpointReceipt{batch_.session_id(), p.seq_no(), p.write_time_ns(), rx_ns, recovered});
+              SetpointReceipt{batch_.session_id(), p.seq_no(), p.write_time_ns(), rx_ns, recovered, !joined});
         }
         inbox_.on_setpoint(sp, MonoTime{rx_ns});
       }

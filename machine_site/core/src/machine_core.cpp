@@ -229,10 +229,11 @@ void MachineCore::count_refusal(Reason r) noexcept {
 void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
   const Setpoint& sp = in.sp;
   MonoTime rx = in.rx;
-  ++counters_.received;
   // A stranger's sample is refused before it is looked at: it can neither
-  // hold the machine nor move it.
+  // hold the machine nor move it, and it is not one of the stream's
+  // received setpoints (it shows under rejected[foreign_writer] alone).
   if (!may_drive(sp.origin)) return count_refusal(Reason::foreign_writer);
+  ++counters_.received;
   // Receipt times come from this host's clock; a transport cannot receive in
   // the future, and a backlog older than a minute is not plausible. Clamping
   // keeps every later time sum far from overflow.

@@ -23,6 +23,7 @@ struct LinkStats {
   std::uint64_t setpoints_recovered{0};  // of which came from the redundancy history
   std::uint64_t setpoints_duplicate{0};  // seen again in a later sample, not re-delivered
   std::uint64_t setpoints_missing{0};    // sequence numbers skipped (lost beyond N-1)
+  std::uint64_t samples_far_ahead{0};    // a sequence jump no history could cover: refused whole
   std::uint64_t status_sent{0};
   std::uint64_t status_dropped_local{0};
   std::uint64_t acks_sent{0};
@@ -44,12 +45,19 @@ struct LinkCounters {
   std::atomic<std::uint64_t> setpoints_sent{0}, setpoints_dropped_local{0}, setpoints_refused_local{0},
       batches_repeated{0}, commands_sent{0}, commands_unmatched{0}, status_received{0}, acks_received{0},
       batches_received{0}, setpoints_delivered{0}, setpoints_recovered{0}, setpoints_duplicate{0}, setpoints_missing{0},
+      samples_far_ahead{0},
       status_sent{0}, status_dropped_local{0}, acks_sent{0}, acks_dropped_local{0}, commands_received{0},
       samples_invalid{0}, samples_wrong_machine{0}, heartbeats_sent{0}, heartbeats_received{0},
       heartbeat_deadline_missed{0}, peer_lost{0}, peer_restarts{0};
 
+  // Saturating: a counter fed by what a peer sends stops at the maximum
+  // rather than wrapping to a small number.
   static void inc(std::atomic<std::uint64_t>& c, std::uint64_t n = 1) noexcept {
-    c.fetch_add(n, std::memory_order_relaxed);
+    std::uint64_t cur = c.load(std::memory_order_relaxed);
+    std::uint64_t next = 0;
+    do {
+      next = n > UINT64_MAX - cur ? UINT64_MAX : cur + n;
+    } while (!c.compare_exchange_weak(cur, next, std::memory_order_relaxed));
   }
   LinkStats snapshot(std::uint64_t payloads_refused) const noexcept;
 };

@@ -35,6 +35,7 @@ struct SetpointReceipt {
   std::int64_t write_time_ns{0};  // station: when send_setpoint() was called
   std::int64_t rx_time_ns{0};     // machine: when the sample was taken from DDS
   bool recovered{false};          // delivered from the history of a later sample
+  bool opened{false};             // in the sample that opened its writer's session at this machine
 };
 
 class SetpointObserver {

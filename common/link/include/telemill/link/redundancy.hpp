@@ -70,6 +70,27 @@ class SequenceFilter {
  public:
   enum class Verdict : std::uint8_t { deliver, duplicate };
 
+  // A stream at 1 kHz takes 17 minutes to advance this far, and a history
+  // covers at most kMaxHistory points: a sample this far ahead of its own
+  // stream (a flipped bit, a forged sample) is refused, not taken as a gap.
+  static constexpr std::uint64_t kMaxPlausibleJump = std::uint64_t{1} << 20;
+
+  // Whether a sample whose points run from `oldest` to `newest` (strictly
+  // increasing) may be expanded: its span and its step beyond what this
+  // writer's session last delivered are both plausible. Changes nothing, so
+  // a refused sample neither advances the filter nor counts as missing.
+  bool plausible(const Origin& writer, std::uint64_t session, std::uint64_t oldest,
+                 std::uint64_t newest) const noexcept {
+    if (newest < oldest || newest - oldest > kMaxPlausibleJump) return false;
+    const Slot* s = find(writer, session);
+    return s == nullptr || newest <= s->last_seq || newest - s->last_seq <= kMaxPlausibleJump;
+  }
+
+  // Whether this writer's session has delivered a point before: a sample
+  // that opens a slot may be an old one written again (a repeat to a machine
+  // that joined late, a replay), so its write stamps say nothing of the link.
+  bool known(const Origin& writer, std::uint64_t session) const noexcept { return find(writer, session) != nullptr; }
+
   // `missing` is set to the number of sequence numbers skipped before `seq`
   // in its session (0 for the first point of a session).
   Verdict accept(const Origin& writer, std::uint64_t session, std::uint64_t seq, std::uint64_t& missing) noexcept {
@@ -79,7 +100,9 @@ class SequenceFilter {
       if (s.used && s.session == session && s.writer == writer) {
         s.last_use = clock_;
         if (seq <= s.last_seq) return Verdict::duplicate;
-        missing = seq - s.last_seq - 1;
+        // Bounded by plausible() in the link; clamped here too so that a
+        // caller that skips it cannot make the count run away.
+        missing = seq - s.last_seq - 1 > kMaxPlausibleJump ? kMaxPlausibleJump : seq - s.last_seq - 1;
         s.last_seq = seq;
         return Verdict::deliver;
       }
@@ -105,6 +128,12 @@ class SequenceFilter {
     std::uint64_t last_seq{0};
     std::uint64_t last_use{0};
   };
+  const Slot* find(const Origin& writer, std::uint64_t session) const noexcept {
+    for (const auto& s : slots_) {
+      if (s.used && s.session == session && s.writer == writer) return &s;
+    }
+    return nullptr;
+  }
   std::array<Slot, 8> slots_{};
   std::uint64_t clock_{0};
 };
