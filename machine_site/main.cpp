@@ -227,6 +227,8 @@ int main(int argc, char** argv) {
     ms::LatencyObserver latency;
     ms::WatchedInbox watched(app.inbox());
     std::unique_ptr<telemill::link::MachineLink> link;
+    double link_opening_mono_s = -1.0;
+    double link_open_mono_s = -1.0;
     if (link_kind == "dds") {
       telemill::link::LinkOptions lo;
       lo.domain_id = domain;
@@ -235,7 +237,10 @@ int main(int argc, char** argv) {
       lo.transport = telemill::link::parse_transport(transport);
       lo.impairment = telemill::link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
+      // The impairment layer (and so a scheduled stall) starts in between.
+      link_opening_mono_s = clock.now().seconds();
       link = std::make_unique<telemill::link::MachineLink>(lo, watched, &latency);
+      link_open_mono_s = clock.now().seconds();
       tee.attach(link.get());
       spdlog::info("link: DDS domain {}, machine id {}, {}, impairment: {}", domain, machine_id, transport,
                    telemill::link::describe(lo.impairment));
@@ -277,6 +282,7 @@ int main(int argc, char** argv) {
       link.reset();  // before the app it delivers into
       link_json["latency_ms"] = latency.json();
       link_json["first_lost_mono_s"] = watched.first_lost_mono_s();
+      link_json["opened_mono_s"] = {link_opening_mono_s, link_open_mono_s};
     }
     log_acks(sink);
 

@@ -216,6 +216,8 @@ int main(int argc, char** argv) {
               << (o.jitter != "0" ? " +- " + o.jitter : "") << ", loss " << o.loss << ", domain " << o.domain
               << ", output in " << out.string() << "\n";
 
+    // Both processes time a --stall from their own start-up, after this.
+    const auto t_launch = std::chrono::steady_clock::now();
     auto machine = std::make_unique<Child>("machine_site", machine_argv(0), out / "machine_site.log");
     std::unique_ptr<Child> machine2;
     auto station = std::make_unique<Child>("operator_station", operator_argv(0, duration), out / "operator_station.log",
@@ -223,6 +225,10 @@ int main(int argc, char** argv) {
     std::unique_ptr<Child> station2;
 
     const auto t0 = std::chrono::steady_clock::now();
+    // CLOCK_MONOTONIC seconds, the clock of the station's recording.
+    auto mono_s = [](std::chrono::steady_clock::time_point t) {
+      return std::chrono::duration<double>(t.time_since_epoch()).count();
+    };
     auto elapsed = [&] { return std::chrono::steady_clock::now() - t0; };
     // Discovery plus the command round trip happen before the task starts.
     const auto station_deadline = duration + 4 * delay + 60s;
@@ -230,6 +236,7 @@ int main(int argc, char** argv) {
     bool restart_done = !(fault && fault->restart_after);
     std::chrono::nanoseconds killed_at{0};
     double kill_mono_s = -1.0;
+    double restart_mono_s = -1.0;
 
     while (!g_interrupted.load()) {
       if (!fault_done && elapsed() >= fault->at) {
@@ -247,6 +254,7 @@ int main(int argc, char** argv) {
       }
       if (fault_done && !restart_done && elapsed() >= killed_at + *fault->restart_after) {
         std::cerr << "telemill demo: restarting " << fault->who << "\n";
+        restart_mono_s = mono_s(std::chrono::steady_clock::now());
         if (fault->who == "machine") {
           machine2 = std::make_unique<Child>("machine_site", machine_argv(1), out / "machine_site_restarted.log");
         } else {
@@ -288,6 +296,19 @@ int main(int argc, char** argv) {
     in.fault = fault ? fault->who : std::string();
     in.restarted = fault && fault->restart_after.has_value();
     in.kill_mono_s = kill_mono_s;
+    in.restart_mono_s = restart_mono_s;
+    in.jitter = jitter;
+    in.stall_at = stall_at;
+    in.stall_for = stall_for;
+    if (stall_for.count() > 0) {
+      // Each process times the stall from its own start-up, after t_launch:
+      // the window opens no later than either, and ends a second after the
+      // stall as scheduled from t0 to cover their start-up.
+      in.stall_from_mono_s = mono_s(t_launch) + telemill::to_seconds(stall_at);
+      in.stall_to_mono_s = mono_s(t0) + telemill::to_seconds(stall_at + stall_for) + 1.0;
+    }
+    in.station_recording = out / (station2 ? "recording_restarted" : "recording") / "analysis.csv";
+    if (station2) in.killed_station_recording = out / "recording" / "analysis.csv";
     if (!fs::exists(in.station_file)) {
       // The station refused to start (bad option, no machine site): say why.
       std::ifstream log(out / "operator_station.log");

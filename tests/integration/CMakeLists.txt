@@ -26,3 +26,11 @@ telemill_add_gtest(test_integration_faults
   LABELS "integration;slow"
   TIMEOUT 900
   SERIAL)
+
+# The demo's verdict on summaries and recordings written by the test.
+telemill_add_gtest(test_demo_summary
+  SOURCES test_demo_summary.cpp
+  LIBS telemill_demo_summary
+  LABELS integration
+  TIMEOUT 60)
+
