@@ -34,3 +34,12 @@ telemill_add_gtest(test_demo_summary
   LABELS integration
   TIMEOUT 60)
 
+# A stranger's samples and commands while the demo runs (real DDS, three
+# processes): serial, like the other two-process runs.
+telemill_add_gtest(test_integration_intruder
+  SOURCES test_intruder.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 600
+  SERIAL)
+add_dependencies(test_integration_intruder telemill_link_intruder)

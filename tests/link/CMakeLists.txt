@@ -2,6 +2,10 @@
 # its own DDS domain id (110..129) so ctest can run them in parallel.
 add_executable(telemill_link_peer link_peer.cpp)
 target_link_libraries(telemill_link_peer PRIVATE telemill::link CLI11::CLI11 telemill::options)
+# A stranger on a machine's partition, for the integration tests of stray
+# samples and commands (tests/integration/test_intruder.cpp).
+add_executable(telemill_link_intruder intruder.cpp)
+target_link_libraries(telemill_link_intruder PRIVATE telemill::link CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)
 
 telemill_add_gtest(test_link_units
   SOURCES test_link_units.cpp
