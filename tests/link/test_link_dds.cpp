@@ -579,6 +579,106 @@ TEST(LinkFaults, ForeignParticipantPublishingGarbageMovesNothing) {
               static_cast<unsigned long long>(s.samples_wrong_machine));
 }
 
+namespace {
+
+// A plain Fast DDS participant with one setpoint writer in machine 1's
+// partition; deleting it deletes its entities.
+class StrangerWriter {
+ public:
+  explicit StrangerWriter(eprosima::fastdds::dds::DomainId_t domain) {
+    namespace dds = eprosima::fastdds::dds;
+    dds::DomainParticipantQos pq;
+    pq.transport().use_builtin_transports = false;
+    pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+    p_ = dds::DomainParticipantFactory::get_instance()->create_participant(domain, pq, nullptr,
+                                                                           dds::StatusMask::none());
+    if (p_ == nullptr) return;
+    dds::TypeSupport ts(new RawType());
+    ts.register_type(p_);
+    dds::Topic* topic = p_->create_topic("telemill/setpoints", ts.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    dds::PublisherQos pubq;
+    pubq.partition().push_back("telemill/m1");
+    dds::Publisher* pub = p_->create_publisher(pubq);
+    dds::DataWriterQos wq;
+    wq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
+    wq.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+    wq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+    wq.history().depth = 1;
+    w_ = pub->create_datawriter(topic, wq, &watch_, dds::StatusMask::publication_matched());
+  }
+  ~StrangerWriter() {
+    if (p_ == nullptr) return;
+    p_->delete_contained_entities();
+    eprosima::fastdds::dds::DomainParticipantFactory::get_instance()->delete_participant(p_);
+  }
+  StrangerWriter(const StrangerWriter&) = delete;
+  StrangerWriter& operator=(const StrangerWriter&) = delete;
+
+  bool wait_matched(std::chrono::seconds t) {
+    const auto until = std::chrono::steady_clock::now() + t;
+    while (w_ != nullptr && watch_.matched == 0 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(10ms);
+    }
+    return w_ != nullptr && watch_.matched > 0;
+  }
+  void write(telemill_idl::SetpointBatch b) {
+    RawSample s{encode_batch(b)};
+    w_->write(&s);
+  }
+
+ private:
+  MatchWatch watch_;  // outlives the writer: the destructor deletes the participant first
+  eprosima::fastdds::dds::DomainParticipant* p_{nullptr};
+  eprosima::fastdds::dds::DataWriter* w_{nullptr};
+};
+
+class ReceiptLog final : public SetpointObserver {
+ public:
+  void on_setpoint_receipt(const SetpointReceipt& r) noexcept override {
+    std::lock_guard<std::mutex> lk(mu);
+    receipts.push_back(r);
+  }
+  std::mutex mu;
+  std::vector<SetpointReceipt> receipts;
+};
+
+}  // namespace
+
+// One writer's stream with a sample whose sequence number has its top bit
+// flipped: refused whole (samples_far_ahead), neither a gap nor a new high
+// mark, and the stream's next sample follows on. The sample that opened the
+// writer's session is marked so (its stamps are not taken as latency).
+TEST(LinkFaults, ASampleFarAheadOfItsStreamIsRefusedAndTheStreamGoesOn) {
+  RecordingMachineInbox inbox;
+  ReceiptLog log;
+  MachineLink link(options(129), inbox, &log);
+  StrangerWriter w(129);
+  ASSERT_TRUE(w.wait_matched(20s)) << "writer never matched the setpoint reader";
+  std::this_thread::sleep_for(200ms);
+  for (std::uint64_t seq = 1; seq <= 2; ++seq) {
+    w.write(good_batch(1, 8, seq));
+    ASSERT_TRUE(inbox.wait(5s, [&] { return inbox.setpoints.size() >= seq; })) << "sample " << seq << " lost";
+  }
+  w.write(good_batch(1, 8, 3 | (std::uint64_t{1} << 63)));
+  std::this_thread::sleep_for(100ms);
+  w.write(good_batch(1, 8, 3));
+  ASSERT_TRUE(inbox.wait(5s, [&] { return inbox.setpoints.size() >= 3; })) << "the stream stopped after the jump";
+  std::this_thread::sleep_for(200ms);
+
+  const LinkStats s = link.stats();
+  EXPECT_EQ(s.samples_far_ahead, 1u);
+  EXPECT_EQ(s.setpoints_missing, 0u);
+  EXPECT_EQ(s.setpoints_duplicate, 0u);
+  std::lock_guard<std::mutex> lk(inbox.mu);
+  ASSERT_EQ(inbox.setpoints.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(inbox.setpoints[i].sequence, i + 1);
+  std::lock_guard<std::mutex> lk2(log.mu);
+  ASSERT_EQ(log.receipts.size(), 3u);
+  EXPECT_TRUE(log.receipts[0].opened);
+  EXPECT_FALSE(log.receipts[1].opened);
+  EXPECT_FALSE(log.receipts[2].opened);
+}
+
 // -------------------------------------------------------- injected delay
 
 namespace {
