@@ -45,6 +45,23 @@
 #include "telemill/link/convert.hpp"
 #include "telemill/link/guarded_types.hpp"
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TELEMILL_INTRUDER_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define TELEMILL_INTRUDER_ASAN 1
+#endif
+#ifdef TELEMILL_INTRUDER_ASAN
+// The link library turns ASan's new-delete-type-mismatch off for libfastrtps
+// 2.9.1's RTPSReader destructor (docs/link.md), but this program uses none of
+// the object that does it, so the linker leaves it out: the same default here.
+extern "C" const char* __asan_default_options() {
+  return "new_delete_type_mismatch=0";
+}
+#endif
+
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
