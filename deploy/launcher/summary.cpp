@@ -178,8 +178,8 @@ Summary merge(const SummaryInputs& in) {
     const double for_s = std::chrono::duration<double>(in.stall_for).count();
     const double jitter_s = std::chrono::duration<double>(in.jitter).count();
     const double delay_s = std::chrono::duration<double>(in.delay).count();
-    windows.push_back(
-        {opened[0].get<double>() + at_s - delay_s - jitter_s, opened[1].get<double>() + at_s + for_s - delay_s + jitter_s});
+    windows.push_back({opened[0].get<double>() + at_s - delay_s - jitter_s,
+                       opened[1].get<double>() + at_s + for_s - delay_s + jitter_s});
   } else if (in.stall_from_mono_s >= 0.0) {
     windows.push_back({in.stall_from_mono_s - margin_s, in.stall_to_mono_s});
   }
@@ -189,8 +189,8 @@ Summary merge(const SummaryInputs& in) {
   // The killed machine wrote nothing: what it executed before the kill
   // cannot be told, so what was sent to it is counted apart too.
   const double killed_machine_before_s = in.fault == "machine" ? in.kill_mono_s - margin_s : -1e300;
-  const SentSplit rec = windows.empty() ? SentSplit{} : split_recording(in.station_recording, windows,
-                                                                        killed_machine_before_s);
+  const SentSplit rec =
+      windows.empty() ? SentSplit{} : split_recording(in.station_recording, windows, killed_machine_before_s);
   SentSplit killed;
   if (in.fault == "operator" && !in.killed_station_recording.empty()) {
     killed = split_recording(in.killed_station_recording, windows, -1e300);
@@ -291,15 +291,15 @@ Summary merge(const SummaryInputs& in) {
   }
   if (static_cast<double>(executed) < kExpectedExecutedShare * static_cast<double>(expected)) {
     problem("machine executed " + std::to_string(executed) + " of " + std::to_string(expected) + " setpoints" +
-            (windows.empty() ? std::string() : " sent outside declared outages") + " (" +
-            fmt("%.1f", 100.0 * share) + " %, needs " + fmt("%.0f", 100.0 * kExpectedExecutedShare) + " %)");
+            (windows.empty() ? std::string() : " sent outside declared outages") + " (" + fmt("%.1f", 100.0 * share) +
+            " %, needs " + fmt("%.0f", 100.0 * kExpectedExecutedShare) + " %)");
   }
   if (in.fault == "machine" && in.restarted && executed == 0) {
     problem("machine restarted and was not re-homed (operator action: enable, home)");
   }
   if (unrecovered > explained) {
-    problem(std::to_string(unrecovered - explained) + " machine hold(s) neither recovered nor explained (last: " +
-            text(ma, "reason") + ")");
+    problem(std::to_string(unrecovered - explained) +
+            " machine hold(s) neither recovered nor explained (last: " + text(ma, "reason") + ")");
   }
   if (s["machine"]["steps_lost"].get<std::uint64_t>() > 0) problem("steps lost");
   for (const char* v : {"stencil_violations", "envelope_violations", "limit_violations"}) {
@@ -335,9 +335,9 @@ Summary merge(const SummaryInputs& in) {
     << "  holds       " << holds << ", recovered " << recoveries << (drained ? ", the stream ran dry at the end" : "")
     << (awaiting.empty() ? std::string() : ", awaiting the operator: " + awaiting) << "\n";
   if (!windows.empty()) {
-    h << "  outages     " << windows.size() << " declared; sent in them " << sent_in_outages << ", to the killed machine "
-      << sent_to_killed_machine << "; executed " << executed << " of the " << expected << " sent outside ("
-      << fmt("%.1f", 100.0 * share) << " %)\n";
+    h << "  outages     " << windows.size() << " declared; sent in them " << sent_in_outages
+      << ", to the killed machine " << sent_to_killed_machine << "; executed " << executed << " of the " << expected
+      << " sent outside (" << fmt("%.1f", 100.0 * share) << " %)\n";
   }
   h << "  result      " << (problems.empty() ? "OK" : "FAILED: " + problems) << "\n";
 

@@ -21,15 +21,14 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr double kT0 = 1000.0;       // the recording's first send, CLOCK_MONOTONIC seconds
+constexpr double kT0 = 1000.0;  // the recording's first send, CLOCK_MONOTONIC seconds
 constexpr double kPeriod = 1.0 / 30.0;
 
 class Verdict : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("telemill-summary-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("telemill-summary-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     station_ = {{"ok", true}, {"problems", ""}, {"analysis", {{"setpoints_sent", 600}}}};
@@ -172,14 +171,15 @@ TEST_F(Verdict, ARestartedMachineThatExecutedNothingWasNotReHomed) {
   const Summary s = run();
   EXPECT_FALSE(s.ok);
   const json j = parsed(s);
-  EXPECT_NE(j["problems"].get<std::string>().find(
-                "machine restarted and was not re-homed (operator action: enable, home)"),
-            std::string::npos)
+  EXPECT_NE(
+      j["problems"].get<std::string>().find("machine restarted and was not re-homed (operator action: enable, home)"),
+      std::string::npos)
       << s.human;
   // What the killed machine got cannot be checked, and nothing was sent after.
   EXPECT_EQ(j["link"]["setpoints_expected"].get<std::uint64_t>(), 0u);
-  EXPECT_EQ(j["link"]["sent_to_killed_machine"].get<std::uint64_t>() + j["link"]["sent_in_outages"].get<std::uint64_t>(),
-            240u);
+  EXPECT_EQ(
+      j["link"]["sent_to_killed_machine"].get<std::uint64_t>() + j["link"]["sent_in_outages"].get<std::uint64_t>(),
+      240u);
 
   // Re-homed: the restarted machine ran the station's new stream.
   write_recording(480, in_.station_recording);

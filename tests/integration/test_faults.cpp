@@ -39,9 +39,9 @@ TEST(Faults, MachineSiteKilledMidMoveIsDetectedAndComesBackNeedingHome) {
   EXPECT_EQ(s["exit"]["operator_station"].get<int>(), 0) << explain(r);
   // A run whose restarted machine did nothing is not OK, and says why.
   EXPECT_FALSE(s["ok"].get<bool>()) << explain(r);
-  EXPECT_NE(s["problems"].get<std::string>().find(
-                "machine restarted and was not re-homed (operator action: enable, home)"),
-            std::string::npos)
+  EXPECT_NE(
+      s["problems"].get<std::string>().find("machine restarted and was not re-homed (operator action: enable, home)"),
+      std::string::npos)
       << explain(r);
   EXPECT_NE(r.exit_code, 0) << explain(r);
 }

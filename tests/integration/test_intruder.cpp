@@ -25,8 +25,8 @@ struct Intrusion {
 };
 
 std::string explain(const Intrusion& r) {
-  return "demo exit " + std::to_string(r.demo.exit_code) + "\nsummary: " + r.demo.summary.dump(2) +
-         "\nintruder exit " + std::to_string(r.intruder_exit) + ": " + r.report.dump(2) + "\nlauncher output:\n" +
+  return "demo exit " + std::to_string(r.demo.exit_code) + "\nsummary: " + r.demo.summary.dump(2) + "\nintruder exit " +
+         std::to_string(r.intruder_exit) + ": " + r.report.dump(2) + "\nlauncher output:\n" +
          tail_of(r.demo.out_dir.string() + ".stdout") + "\nmachine log:\n" +
          tail_of(r.demo.out_dir / "machine_site.log");
 }
@@ -38,8 +38,8 @@ Intrusion run_with_intruder(const std::string& name, const std::string& attack, 
   const std::filesystem::path report =
       std::filesystem::temp_directory_path() / ("telemill-it-" + std::to_string(::getpid()) + "-" + name + ".intruder");
   auto intruder = std::async(std::launch::async, [&] {
-    const std::string cmd = (bin_dir() / "telemill_link_intruder").string() + " --domain " + domain +
-                            " --attack " + attack + " --after 3 --wait 40 > " + report.string() + " 2>&1";
+    const std::string cmd = (bin_dir() / "telemill_link_intruder").string() + " --domain " + domain + " --attack " +
+                            attack + " --after 3 --wait 40 > " + report.string() + " 2>&1";
     const int rc = std::system(cmd.c_str());
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   });

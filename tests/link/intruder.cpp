@@ -16,6 +16,14 @@
 // Prints one JSON object (what it wrote, the acks it got, the states seen)
 // on stdout and exits 0 when it could carry the attack out, 1 otherwise.
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <time.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -26,14 +34,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <time.h>
-
-#include <CLI/CLI.hpp>
-#include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <cstdio>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -130,8 +130,8 @@ class Participant {
     pq.name("telemill-intruder");
     pq.transport().use_builtin_transports = false;
     pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-    p_ = fdds::DomainParticipantFactory::get_instance()->create_participant(static_cast<fdds::DomainId_t>(domain), pq, nullptr,
-                                                                           fdds::StatusMask::none());
+    p_ = fdds::DomainParticipantFactory::get_instance()->create_participant(static_cast<fdds::DomainId_t>(domain), pq,
+                                                                            nullptr, fdds::StatusMask::none());
     if (p_ == nullptr) throw std::runtime_error("cannot create a participant on domain " + std::to_string(domain));
   }
   ~Participant() {

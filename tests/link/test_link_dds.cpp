@@ -590,8 +590,8 @@ class StrangerWriter {
     dds::DomainParticipantQos pq;
     pq.transport().use_builtin_transports = false;
     pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-    p_ = dds::DomainParticipantFactory::get_instance()->create_participant(domain, pq, nullptr,
-                                                                           dds::StatusMask::none());
+    p_ =
+        dds::DomainParticipantFactory::get_instance()->create_participant(domain, pq, nullptr, dds::StatusMask::none());
     if (p_ == nullptr) return;
     dds::TypeSupport ts(new RawType());
     ts.register_type(p_);

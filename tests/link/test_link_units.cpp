@@ -345,7 +345,8 @@ TEST(LinkRedundancy, AJumpNoHistoryCouldCoverIsRefusedWithoutMovingTheFilter) {
   for (std::uint64_t s = 1; s <= 5; ++s) ASSERT_EQ(f.accept(kW, 7, s, missing), SequenceFilter::Verdict::deliver);
   const std::uint64_t flipped = 6 | (std::uint64_t{1} << 63);
   EXPECT_FALSE(f.plausible(kW, 7, flipped, flipped));
-  EXPECT_FALSE(f.plausible(kW, 7, 5 + SequenceFilter::kMaxPlausibleJump + 1, 5 + SequenceFilter::kMaxPlausibleJump + 1));
+  EXPECT_FALSE(
+      f.plausible(kW, 7, 5 + SequenceFilter::kMaxPlausibleJump + 1, 5 + SequenceFilter::kMaxPlausibleJump + 1));
   EXPECT_TRUE(f.plausible(kW, 7, 5 + SequenceFilter::kMaxPlausibleJump, 5 + SequenceFilter::kMaxPlausibleJump));
   EXPECT_TRUE(f.plausible(kW, 7, 1000, 1000));  // a long but coverable gap is a gap
   EXPECT_TRUE(f.plausible(kW, 7, 2, 4));        // old points: duplicates, not refused
