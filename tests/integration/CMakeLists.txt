@@ -32,9 +32,26 @@ telemill_add_gtest(test_integration_hard_links
   LABELS "integration;slow"
   TIMEOUT 600
   SERIAL)
+
+# The demo's verdict on summaries and recordings written by the test.
+telemill_add_gtest(test_demo_summary
+  SOURCES test_demo_summary.cpp
+  LIBS telemill_demo_summary
+  LABELS integration
+  TIMEOUT 60)
+
+# A stranger's samples and commands while the demo runs (real DDS, three
+# processes): serial, like the other two-process runs.
+telemill_add_gtest(test_integration_intruder
+  SOURCES test_intruder.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 600
+  SERIAL)
 telemill_add_gtest(test_integration_handover
   SOURCES test_handover.cpp
   LIBS nlohmann_json::nlohmann_json
   LABELS "integration;slow"
   TIMEOUT 300
   SERIAL)
+add_dependencies(test_integration_intruder telemill_link_intruder)
