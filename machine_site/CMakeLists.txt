@@ -4,6 +4,8 @@
 #                           machine, drive interface). No DDS, no TOML.
 #   telemill::machine_sim   the simulated stepper mill backend and its
 #                           drive-file parser.
+#   telemill::machine_guard the part guard (FCL on mesh scenes, the exact
+#                           functions of analytic ones) and GuardedInbox.
 #   telemill::machine_app   MachineSiteApp: core + backend + servo loop.
 #   machine_site            the executable.
 
@@ -32,6 +34,17 @@ target_include_directories(telemill_machine_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(telemill_machine_sim PUBLIC telemill::machine_core
   PRIVATE telemill::options tomlplusplus::tomlplusplus)
 
+add_library(telemill_machine_guard
+  guard/src/analytic_part_guard.cpp
+  guard/src/fcl_part_guard.cpp
+  guard/src/guarded_inbox.cpp
+  guard/src/scene_guard.cpp
+)
+add_library(telemill::machine_guard ALIAS telemill_machine_guard)
+target_include_directories(telemill_machine_guard PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/guard/include)
+target_link_libraries(telemill_machine_guard PUBLIC telemill::machine_core telemill::mesh
+  PRIVATE fcl telemill::options)
+
 add_library(telemill_machine_app
   app/src/app.cpp
   app/src/path_monitor.cpp
@@ -54,5 +67,5 @@ endif()
 # The executable is the only part of the machine site that sees DDS.
 add_executable(machine_site main.cpp dds_edge.cpp)
 target_include_directories(machine_site PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::mesh telemill::link telemill::options
+target_link_libraries(machine_site PRIVATE telemill::machine_app telemill::machine_guard telemill::mesh telemill::link telemill::options
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)

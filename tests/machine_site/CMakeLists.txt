@@ -35,3 +35,12 @@ set_tests_properties(machine_site.unknown_profile PROPERTIES LABELS machine_site
   WILL_FAIL TRUE)
 add_test(NAME machine_site.bad_latency COMMAND machine_site --playout-latency 3x --duration 0.1)
 set_tests_properties(machine_site.bad_latency PROPERTIES LABELS machine_site WILL_FAIL TRUE)
+
+# The part guard: known poses (analytic and FCL, every tool), the inbox that
+# runs it, and the lock-step replay of a stream descending into the part.
+set(GUARD_LIBS telemill::machine_guard telemill::mesh ${MS_LIBS})
+telemill_add_gtest(test_machine_site_guard
+  SOURCES test_guard.cpp
+  LIBS ${GUARD_LIBS}
+  LABELS machine_site)
+target_compile_definitions(test_machine_site_guard PRIVATE TELEMILL_CONFIG_DIR="${TELEMILL_CONFIG_DIR}")
