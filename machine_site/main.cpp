@@ -1,6 +1,8 @@
 // machine_site: the machine half of telemill. Loads a machine profile and a
-// drive backend, runs the servo loop in real time, and (until a link is
-// wired in) can replay a CSV setpoint stream as if it had been received.
+// drive backend, runs the servo loop in real time, takes setpoints from the
+// link or replays a CSV stream as if it had been received, and, given the
+// scene, guards the part: every setpoint's move is checked before the core
+// may play it.
 
 #include <pthread.h>
 #include <sched.h>
@@ -10,6 +12,7 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -29,11 +32,12 @@
 #include "telemill/link/parse.hpp"
 #include "telemill/machine_site/app.hpp"
 #include "telemill/machine_site/drive_config.hpp"
+#include "telemill/machine_site/guarded_inbox.hpp"
 #include "telemill/machine_site/path_monitor.hpp"
 #include "telemill/machine_site/queued_sink.hpp"
+#include "telemill/machine_site/scene_guard.hpp"
 #include "telemill/machine_site/setpoint_csv.hpp"
 #include "telemill/machine_site/summary.hpp"
-#include "telemill/mesh/scene_file.hpp"
 
 namespace ms = telemill::machine_site;
 
@@ -101,6 +105,47 @@ void log_acks(ms::QueuedStatusSink& sink) {
   }
 }
 
+// Logs the guard's refusals from the main thread, at most one line per
+// second (the rest are counted and said with the next line).
+class RefusalLog {
+ public:
+  void drain(ms::GuardedInbox& g, telemill::MonoTime now) {
+    ms::GuardRefusal r;
+    while (g.pop_refusal(r)) {
+      if (now - last_ < std::chrono::seconds(1) && logged_) {
+        ++suppressed_;
+        continue;
+      }
+      logged_ = true;
+      last_ = now;
+      const std::string depth =
+          std::isnan(r.depth_mm) ? std::string("depth not known") : "depth " + std::to_string(r.depth_mm) + " mm";
+      if (r.first_point) {
+        spdlog::warn("part guard refused session {} seq {}: first point ({:.4f}, {:.4f}, {:.4f}) {} ({}){}",
+                     r.session_id, r.sequence, r.to_M.x(), r.to_M.y(), r.to_M.z(), ms::to_string(r.hit), depth,
+                     suffix());
+      } else {
+        spdlog::warn(
+            "part guard refused session {} seq {}: move ({:.4f}, {:.4f}, {:.4f}) -> ({:.4f}, {:.4f}, {:.4f}), braking "
+            "to ({:.4f}, {:.4f}, {:.4f}), {} ({}){}",
+            r.session_id, r.sequence, r.from_M.x(), r.from_M.y(), r.from_M.z(), r.to_M.x(), r.to_M.y(), r.to_M.z(),
+            r.stop_M.x(), r.stop_M.y(), r.stop_M.z(), ms::to_string(r.hit), depth, suffix());
+      }
+    }
+  }
+
+ private:
+  std::string suffix() {
+    if (suppressed_ == 0) return {};
+    const std::string s = "; " + std::to_string(suppressed_) + " more refused since the last line";
+    suppressed_ = 0;
+    return s;
+  }
+  telemill::MonoTime last_{};
+  bool logged_{false};
+  std::uint64_t suppressed_{0};
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -125,6 +170,7 @@ int main(int argc, char** argv) {
   std::string impair;
   std::string qos_file;
   std::string scene;
+  double guard_tolerance_mm = -1.0;
 
   cli.add_option("--profile", profile_arg, "machine profile name (config/machines/NAME.toml) or file")
       ->capture_default_str();
@@ -160,7 +206,11 @@ int main(int argc, char** argv) {
   cli.add_option("--qos", qos_file,
                  "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
   cli.add_option("--scene", scene,
-                 "the part, for the path monitor's stencil check (analytic scene name, scene file or bare STL)");
+                 "the part (analytic scene name, scene file or bare STL): every setpoint's move is checked against "
+                 "it before it plays, and the path monitor checks what the machine did");
+  cli.add_option("--guard-tolerance", guard_tolerance_mm,
+                 "mm the part guard shrinks the tool by (default: 0.02 on a mesh scene, 1e-6 on an analytic one)")
+      ->check(CLI::Range(0.0, 0.999));
   CLI11_PARSE(cli, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -184,15 +234,27 @@ int main(int argc, char** argv) {
     ms::MachineSiteApp app(profile, cfg, ms::make_backend(backend, drive, clock.now()), tee, clock);
 
     std::shared_ptr<const telemill::Stencil> stencil;
+    ms::GuardedScene guarded_scene;
+    std::optional<ms::GuardedInbox> guarded;
     if (!scene.empty()) {
-      stencil = telemill::is_scene_file(scene)
-                    ? telemill::load_scene(scene, profile)
-                    : telemill::make_analytic_scene(telemill::analytic_scene_info(scene, profile));
+      guarded_scene = ms::load_guarded_scene(scene, profile, guard_tolerance_mm);
+      stencil = guarded_scene.stencil;
+      guarded.emplace(app.core(), *guarded_scene.guard, profile);
     }
+    // What every transport delivers into: the guard when there is a part.
+    telemill::MachineInbox& feed = guarded ? static_cast<telemill::MachineInbox&>(*guarded) : app.inbox();
     ms::PathMonitor monitor(profile, profile.update_period_s(), stencil);
     spdlog::info("machine site: profile {} ({}), backend {}, drive {}, servo {} Hz, status {} Hz, latency {}",
                  profile.name, profile.description, backend, drive_path.string(), servo_rate_hz, status_rate_hz,
                  cfg.playout_latency_s < 0 ? std::string("auto") : std::to_string(cfg.playout_latency_s) + " s");
+    if (guarded) {
+      spdlog::info(
+          "machine site guards the part: every setpoint's move, and the braking after it, is checked "
+          "before it plays: {}",
+          guarded_scene.guard->describe());
+    } else {
+      spdlog::info("machine site does not guard a part (no --scene)");
+    }
 
     std::optional<ms::CsvReplay> replay;
     telemill::MonoTime end = telemill::MonoTime{INT64_MAX};
@@ -216,16 +278,15 @@ int main(int argc, char** argv) {
       send(telemill::CommandType::home, home);
       // The stream starts a little after the commands are through.
       for (auto& t : stream) t.rx_s += 0.1;
-      replay.emplace(std::move(stream), app.inbox(), start);
-      app.set_cycle_hook(&*replay);
+      replay.emplace(std::move(stream), feed, start);
       end = replay->end_time() + telemill::seconds_to_nanos(2.0 + std::max(0.0, cfg.playout_latency_s));
     }
     if (duration_s >= 0.0) end = start + telemill::seconds_to_nanos(duration_s);
-    MonitorHook monitor_hook(monitor, app.core(), replay ? &*replay : nullptr);
+    MonitorHook monitor_hook(monitor, app.core(), nullptr);
     app.set_cycle_hook(&monitor_hook);
 
     ms::LatencyObserver latency;
-    ms::WatchedInbox watched(app.inbox());
+    ms::WatchedInbox watched(feed);
     std::unique_ptr<telemill::link::MachineLink> link;
     if (link_kind == "dds") {
       telemill::link::LinkOptions lo;
@@ -247,6 +308,18 @@ int main(int argc, char** argv) {
     lock_memory();
     std::thread servo([&] { app.run_until(servo_stop); });
     try_realtime(servo);
+    // The replay is a transport: it delivers from a thread of its own, so
+    // that the guard runs there and never in the servo cycle.
+    std::thread replay_thread;
+    if (replay) {
+      replay_thread = std::thread([&] {
+        while (!servo_stop.load() && !replay->done()) {
+          replay->before_cycle(clock.now());
+          std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+      });
+    }
+    RefusalLog refusal_log;
 
     // The logging side: never inside the servo cycle.
     telemill::MachineStatus st{};
@@ -255,6 +328,7 @@ int main(int argc, char** argv) {
     while (!g_stop.load() && clock.now() < end) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       log_acks(sink);
+      if (guarded) refusal_log.drain(*guarded, clock.now());
       while (sink.pop_status(st)) {
         if (st.state != last_state) {
           spdlog::info("state {} (reason: {})", telemill::to_string(st.state), telemill::to_string(st.reason));
@@ -269,7 +343,9 @@ int main(int argc, char** argv) {
       }
     }
     servo_stop.store(true);
+    if (replay_thread.joinable()) replay_thread.join();
     servo.join();
+    if (guarded) refusal_log.drain(*guarded, clock.now());
     tee.attach(nullptr);
     nlohmann::json link_json = nlohmann::json::object();
     if (link) {
@@ -307,6 +383,20 @@ int main(int argc, char** argv) {
                       {"max_speed_ratio", mc.max_speed_ratio},
                       {"max_accel_ratio", mc.max_accel_ratio}};
       j["link"] = link_json;
+      if (guarded) {
+        const ms::GuardCounts gc = guarded->counts();
+        j["guard"] = {{"enabled", true},
+                      {"description", guarded_scene.guard->describe()},
+                      {"tolerance_mm", guarded_scene.guard->tolerance_mm()},
+                      {"resolution_mm", guarded_scene.guard->resolution_mm()},
+                      {"checked", gc.checked},
+                      {"passed", gc.passed},
+                      {"refused", gc.refused},
+                      {"first_points", gc.first_points},
+                      {"forgotten", gc.forgotten}};
+      } else {
+        j["guard"] = {{"enabled", false}};
+      }
       j["max_tracking_error_incl_takeup_mm"] = app.core().max_tracking_error_incl_takeup_mm();
       if (sim != nullptr) j["sim"] = nlohmann::json::parse(ms::sim_summary_json(*sim));
       out << j.dump(2) << "\n";

@@ -44,3 +44,27 @@ telemill_add_gtest(test_machine_site_guard
   LIBS ${GUARD_LIBS}
   LABELS machine_site)
 target_compile_definitions(test_machine_site_guard PRIVATE TELEMILL_CONFIG_DIR="${TELEMILL_CONFIG_DIR}")
+
+# Replaces global operator new: the guard's checks and its inbox, and
+# FCL's own fcl::collide (pinned: it allocates).
+telemill_add_gtest(test_machine_site_guard_alloc
+  SOURCES test_guard_alloc.cpp
+  LIBS ${GUARD_LIBS} fcl telemill_test_alloc_counter
+  LABELS machine_site)
+
+# The FCL guard against the station's own swept query on random moves near
+# a part's surface (fixed seed, every tool).
+telemill_add_gtest(test_machine_site_guard_property
+  SOURCES test_guard_property.cpp
+  LIBS ${GUARD_LIBS}
+  LABELS machine_site slow
+  TIMEOUT 600)
+
+# The binary as a process, in real time: --setpoints with --scene bump-ball.
+telemill_add_gtest(test_machine_site_guard_replay
+  SOURCES test_guard_replay.cpp
+  LIBS ${GUARD_LIBS} nlohmann_json::nlohmann_json
+  LABELS machine_site realtime
+  TIMEOUT 120)
+target_compile_definitions(test_machine_site_guard_replay PRIVATE TELEMILL_MACHINE_SITE_BIN="$<TARGET_FILE:machine_site>")
+add_dependencies(test_machine_site_guard_replay machine_site)
