@@ -38,6 +38,9 @@ TEST_P(GuardAgreesWithStation, RandomMovesNearTheSurface) {
       mesh::box_mesh({4, 4, -4}, {8, 8, 3})};
   const mesh::MeshStencil station(bodies, tool, -100.0, "relief");
   FclPartGuard guard(bodies, tool, -100.0, "relief");
+  FclGuardOptions no_cull;
+  no_cull.plane_cull = false;
+  FclPartGuard plain(bodies, tool, -100.0, "relief", no_cull);
   std::vector<mesh::Triangle> all;
   for (const auto& b : bodies) {
     const auto t = mesh::triangles_of(b);
@@ -66,6 +69,7 @@ TEST_P(GuardAgreesWithStation, RandomMovesNearTheSurface) {
     const bool station_free = !station.sweep_collides(a, b);
     const bool deep_hit = deep.sweep_collides(a, b);
     const bool refused = guard.check_move(a, b).enters();
+    EXPECT_EQ(refused, plain.check_move(a, b).enters()) << "the plane cull changed an answer";
     if (station_free) {
       ++free_n;
       EXPECT_FALSE(refused) << "station says free: " << a.v.transpose() << " -> " << b.v.transpose();

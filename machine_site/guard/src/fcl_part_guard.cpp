@@ -31,15 +31,71 @@ constexpr double kGjkTolerance = 1e-6;
 // leaves out is at most the move's length, counted in the resolution.
 constexpr double kShortMove_mm = 2e-3;
 
+// One ring of the tool's inscribed polytope: radius and height above the tip.
+struct Ring {
+  double radius_mm;
+  double z_mm;
+};
+
+// A triangle is dropped before GJK when the shape lies wholly on one side of
+// its plane by more than this (mm, times the length of the plane's normal).
+constexpr double kCullMargin_mm = 1e-9;
+
+// The shape of the current query in machine coordinates, with its support
+// function in closed form: a capsule (a segment and a radius) or the hull of
+// the rings at two tips. The vertex scan FCL does for a convex shape is a
+// loop over every vertex; here a ring's farthest corner is the one nearest
+// in angle to the direction.
+struct ShapeSupport {
+  bool capsule{false};
+  Eigen::Vector3d p{Eigen::Vector3d::Zero()}, q{Eigen::Vector3d::Zero()};  // segment, or the two tips
+  double radius_mm{0.0};
+  const std::vector<Ring>* rings{nullptr};
+  const std::vector<double>* cos_{nullptr};
+  const std::vector<double>* sin_{nullptr};
+
+  // max over the shape of w . x
+  double support(const Eigen::Vector3d& w) const noexcept {
+    const double ends = std::max(w.dot(p), w.dot(q));
+    if (capsule) return ends + radius_mm * w.norm();
+    double corner = 0.0;  // max over a unit ring's corners of w_xy . corner
+    if (w.x() != 0.0 || w.y() != 0.0) {
+      const auto n = static_cast<long>(cos_->size());
+      long k = std::lround(std::atan2(w.y(), w.x()) * static_cast<double>(n) / (2.0 * std::numbers::pi));
+      k = ((k % n) + n) % n;
+      const auto i = static_cast<std::size_t>(k);
+      corner = w.x() * (*cos_)[i] + w.y() * (*sin_)[i];
+    }
+    double best = -INFINITY;
+    for (const Ring& r : *rings) best = std::max(best, r.radius_mm * corner + r.z_mm * w.z());
+    return ends + best;
+  }
+};
+
 // FCL's GJK on a shape against one triangle, without the penetration step
 // FCL runs after it (it allocates, and when it fails FCL reports no
 // collision). A run that does not converge is taken for a hit.
 struct BooleanGjk {
   mutable std::uint64_t failures{0};
+  mutable std::uint64_t runs{0};    // GJK runs (triangles the culls let through)
+  mutable std::uint64_t leaves{0};  // triangles the box tests let through
+  // The shape being tested, for the plane cull (triangles in machine
+  // coordinates: the part's transform is the identity).
+  const ShapeSupport* shape{nullptr};
 
   template <typename Shape>
   bool run(const Shape& s, const fcl::Transform3d& tf_shape, const fcl::Vector3d& p1, const fcl::Vector3d& p2,
            const fcl::Vector3d& p3, const fcl::Transform3d& tf_tri) const {
+    ++leaves;
+    if (shape != nullptr) {
+      // Most triangles the box test lets through lie beside or under the
+      // tool, their plane clear of it: settle those without GJK.
+      const Eigen::Vector3d n = (p2 - p1).cross(p3 - p1);
+      const double d = n.dot(p1);
+      const double eps = kCullMargin_mm * n.norm();
+      if (shape->support(n) < d - eps || -shape->support(-n) > d + eps) return false;
+    }
+    ++runs;
     fcl::TriangleP<double> tri(p1, p2, p3);
     fcl::detail::MinkowskiDiff<double> md;
     md.shapes[0] = &s;
@@ -81,12 +137,6 @@ struct BooleanGjk {
   }
 };
 
-// One ring of the tool's inscribed polytope: radius and height above the tip.
-struct Ring {
-  double radius_mm;
-  double z_mm;
-};
-
 // Sign of the orientation of p against the edge u -> v in the XY plane, ties
 // broken as if p were moved by (eps, eps^2): every point then lies strictly
 // on one side of every edge, so a point on a shared edge or vertex is counted
@@ -108,6 +158,30 @@ int edge_side(const fcl::Vector3d* vs, std::size_t iu, std::size_t iv, const Eig
   return swapped ? -s : s;
 }
 
+// FCL's mesh-shape traversal node, with one more test of each node of the
+// part's tree: the node's box against the tool's shape itself along the
+// box's three axes (FCL tests it against the shape's box only). Under a
+// ball end mill resting on a surface, the shape's box holds thousands of
+// triangles the ball is clear of; this prunes them by the subtree.
+template <typename Shape>
+class CullingNode final : public fcl::detail::MeshShapeCollisionTraversalNodeOBBRSS<Shape, BooleanGjk> {
+ public:
+  const ShapeSupport* shape{nullptr};
+
+  // True when the node and the shape are disjoint (FCL's convention).
+  bool BVTesting(int b1, int b2) const override {
+    if (fcl::detail::MeshShapeCollisionTraversalNodeOBBRSS<Shape, BooleanGjk>::BVTesting(b1, b2)) return true;
+    if (shape == nullptr) return false;
+    const fcl::OBBd& box = this->model1->getBV(b1).bv.obb;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d u = box.axis.col(i);
+      const double c = u.dot(box.To), e = box.extent[i];
+      if (shape->support(u) < c - e - kCullMargin_mm || -shape->support(-u) > c + e + kCullMargin_mm) return true;
+    }
+    return false;
+  }
+};
+
 }  // namespace
 
 struct FclPartGuard::Impl {
@@ -127,6 +201,7 @@ struct FclPartGuard::Impl {
   fcl::Capsuled cap_low{1.0, 0.0};
   fcl::Capsuled cap_high{1.0, 0.0};
   BooleanGjk gjk;
+  ShapeSupport support;
   fcl::CollisionRequestd request{1, false};
   fcl::CollisionResultd result;
 
@@ -172,7 +247,8 @@ struct FclPartGuard::Impl {
 
   template <typename Shape>
   bool meets(const Shape& shape, const fcl::Transform3d& tf, const fcl::OBBd& box) noexcept {
-    fcl::detail::MeshShapeCollisionTraversalNodeOBBRSS<Shape, BooleanGjk> node;
+    CullingNode<Shape> node;
+    node.shape = gjk.shape;
     node.model1 = model.get();
     node.tf1.setIdentity();
     node.model2 = &shape;
@@ -189,16 +265,35 @@ struct FclPartGuard::Impl {
     return result.isCollision();
   }
 
+  void support_capsule(const Eigen::Vector3d& p, const Eigen::Vector3d& q, double r) noexcept {
+    support.capsule = true;
+    support.p = p;
+    support.q = q;
+    support.radius_mm = r;
+  }
+  void support_hull(const Eigen::Vector3d& a, const Eigen::Vector3d& b) noexcept {
+    support.capsule = false;
+    support.p = a;
+    support.q = b;
+    support.rings = &rings;
+    support.cos_ = &cos_;
+    support.sin_ = &sin_;
+  }
+
   bool swept_meets(const Eigen::Vector3d& a_in, const Eigen::Vector3d& b) noexcept {
     const Eigen::Vector3d a = (b - a_in).norm() < kShortMove_mm ? b : a_in;
     fcl::Transform3d tf;
     if (ball) {
       const Eigen::Vector3d lift0(0.0, 0.0, tool.z0_mm), lift1(0.0, 0.0, tool.z1_mm);
+      support_capsule(a + lift0, b + lift0, cap_low.radius);
       if (meets(cap_low, tf, place_capsule(cap_low, a + lift0, b + lift0, tf))) return true;
+      support_hull(a, b);
       const fcl::OBBd box = fill_hull(a, b);
       if (meets(*hull, fcl::Transform3d::Identity(), box)) return true;
+      support_capsule(a + lift1, b + lift1, cap_high.radius);
       return meets(cap_high, tf, place_capsule(cap_high, a + lift1, b + lift1, tf));
     }
+    support_hull(a, b);
     const fcl::OBBd box = fill_hull(a, b);
     return meets(*hull, fcl::Transform3d::Identity(), box);
   }
@@ -302,6 +397,7 @@ FclPartGuard::FclPartGuard(const std::vector<mesh::TriangleMesh>& bodies, const 
   // move, so no faces are given.
   m.hull = std::make_shared<fcl::Convexd>(std::shared_ptr<const std::vector<fcl::Vector3d>>(m.hull_vertices), 0,
                                           std::make_shared<const std::vector<int>>());
+  m.gjk.shape = options.plane_cull ? &m.support : nullptr;
   // Room for the one contact a boolean query records, made once.
   m.result.addContact(fcl::Contactd());
   m.result.clear();
@@ -353,6 +449,14 @@ std::size_t FclPartGuard::triangle_count() const noexcept {
 
 std::uint64_t FclPartGuard::gjk_failures() const noexcept {
   return impl_->gjk.failures;
+}
+
+std::uint64_t FclPartGuard::gjk_runs() const noexcept {
+  return impl_->gjk.runs;
+}
+
+std::uint64_t FclPartGuard::leaf_tests() const noexcept {
+  return impl_->gjk.leaves;
 }
 
 }  // namespace telemill::machine_site

@@ -28,8 +28,9 @@
 // collision" when that penetration step fails. The guard therefore runs
 // FCL's own mesh-shape traversal for OBBRSS models with a bounding box it
 // computes itself and a narrow phase that stops at FCL's GJK verdict (no
-// depth); a GJK run that does not converge counts as a hit. See
-// tests/machine_site/test_guard_fcl.cpp for what is pinned.
+// depth), after a cull by the triangle's plane; a GJK run that does not
+// converge counts as a hit. tests/machine_site/test_guard_alloc.cpp pins
+// what fcl::collide does.
 
 #include <cstdint>
 #include <memory>
@@ -55,6 +56,12 @@ struct FclGuardOptions {
   int prism_sides{32};
   // Rings along a bull-nose corner arc (one quarter circle).
   int corner_rings{6};
+  // Drop a triangle before GJK when the tool's shape lies wholly on one side
+  // of its plane (the shape's support in closed form). It changes an answer
+  // only where the shape is within GJK's own 1e-6 mm of a triangle's plane
+  // (GJK calls that a touch, and a hit), far inside the tolerance; off only
+  // so that tests can compare.
+  bool plane_cull{true};
 };
 
 class FclPartGuard final : public PartGuard {
@@ -79,6 +86,10 @@ class FclPartGuard final : public PartGuard {
   std::size_t triangle_count() const noexcept;
   // GJK runs that did not converge (each counted as a hit).
   std::uint64_t gjk_failures() const noexcept;
+  // Triangles the box tests let through, and those of them that needed GJK
+  // (the plane cull settles the rest): what a check costs.
+  std::uint64_t leaf_tests() const noexcept;
+  std::uint64_t gjk_runs() const noexcept;
 
  private:
   struct Impl;
