@@ -50,6 +50,7 @@ struct ShapeSupport {
   bool capsule{false};
   Eigen::Vector3d p{Eigen::Vector3d::Zero()}, q{Eigen::Vector3d::Zero()};  // segment, or the two tips
   double radius_mm{0.0};
+  Eigen::Vector3d centre{Eigen::Vector3d::Zero()};  // a point inside, for GJK's first direction
   const std::vector<Ring>* rings{nullptr};
   const std::vector<double>* cos_{nullptr};
   const std::vector<double>* sin_{nullptr};
@@ -103,8 +104,15 @@ struct BooleanGjk {
     md.toshape1.noalias() = tf_tri.linear().transpose() * tf_shape.linear();
     md.toshape0 = tf_shape.inverse(Eigen::Isometry) * tf_tri;
     fcl::detail::GJK<double> gjk(kGjkIterations, kGjkTolerance);
-    // FCL's first guess, (1, 0, 0), given as its negation the way FCL does.
-    const auto status = gjk.evaluate(md, fcl::Vector3d(-1.0, 0.0, 0.0));
+    // GJK's first direction: from the triangle to the shape (in the shape's
+    // frame), which starts it on the features that face each other; FCL's
+    // own default is (-1, 0, 0).
+    fcl::Vector3d ray(-1.0, 0.0, 0.0);
+    if (shape != nullptr) {
+      const Eigen::Vector3d r = tf_shape.linear().transpose() * (shape->centre - (p1 + p2 + p3) / 3.0);
+      if (r.squaredNorm() > 0.0) ray = r;
+    }
+    const auto status = gjk.evaluate(md, ray);
     if (status == fcl::detail::GJK<double>::Failed) {
       ++failures;
       return true;
@@ -270,11 +278,13 @@ struct FclPartGuard::Impl {
     support.p = p;
     support.q = q;
     support.radius_mm = r;
+    support.centre = 0.5 * (p + q);
   }
   void support_hull(const Eigen::Vector3d& a, const Eigen::Vector3d& b) noexcept {
     support.capsule = false;
     support.p = a;
     support.q = b;
+    support.centre = 0.5 * (a + b) + Eigen::Vector3d(0.0, 0.0, 0.5 * (rings.front().z_mm + rings.back().z_mm));
     support.rings = &rings;
     support.cos_ = &cos_;
     support.sin_ = &sin_;
