@@ -38,6 +38,7 @@ add_library(telemill_machine_guard
   guard/src/analytic_part_guard.cpp
   guard/src/fcl_part_guard.cpp
   guard/src/guarded_inbox.cpp
+  guard/src/part_guard.cpp
   guard/src/scene_guard.cpp
 )
 add_library(telemill::machine_guard ALIAS telemill_machine_guard)

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "guard_support.hpp"
 #include "telemill/core/speed_limit.hpp"
@@ -46,7 +47,7 @@ TEST(AnalyticGuard, BallOnTheBump) {
   EXPECT_EQ(low.hit, GuardHit::plane);
   EXPECT_NEAR(low.depth_mm, 0.1, 1e-12);
   EXPECT_FALSE(g.check_point(P(3.0, 3.0, s.plane_z_mm)).enters());
-  EXPECT_EQ(g.check_point(P(NAN, 3.0, 9.0)).hit, GuardHit::non_finite);
+  EXPECT_EQ(g.check_point(P(std::numeric_limits<double>::quiet_NaN(), 3.0, 9.0)).hit, GuardHit::non_finite);
 }
 
 TEST(AnalyticGuard, FlatOnTheBump) {

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -67,7 +68,7 @@ struct ShapeSupport {
       const auto i = static_cast<std::size_t>(k);
       corner = w.x() * (*cos_)[i] + w.y() * (*sin_)[i];
     }
-    double best = -INFINITY;
+    double best = -std::numeric_limits<double>::infinity();
     for (const Ring& r : *rings) best = std::max(best, r.radius_mm * corner + r.z_mm * w.z());
     return ends + best;
   }
@@ -217,7 +218,8 @@ struct FclPartGuard::Impl {
   fcl::OBBd fill_hull(const Eigen::Vector3d& a, const Eigen::Vector3d& b) noexcept {
     std::vector<fcl::Vector3d>& v = *hull_vertices;
     const std::size_t n = cos_.size();
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf), hi = Eigen::Vector3d::Constant(-kInf);
     std::size_t k = 0;
     for (const Eigen::Vector3d* tip : {&a, &b}) {
       for (const Ring& r : rings) {
