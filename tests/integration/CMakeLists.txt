@@ -6,7 +6,7 @@ target_include_directories(telemill_lockstep_system PUBLIC ${CMAKE_CURRENT_SOURC
 target_link_libraries(telemill_lockstep_system PUBLIC telemill_station_setup telemill::machine_app telemill::options)
 
 telemill_add_gtest(test_integration_lockstep
-  SOURCES test_lockstep_delay.cpp
+  SOURCES test_lockstep_delay.cpp test_lockstep_recovery.cpp
   LIBS telemill_lockstep_system
   LABELS integration
   TIMEOUT 600)
@@ -25,4 +25,10 @@ telemill_add_gtest(test_integration_faults
   LIBS nlohmann_json::nlohmann_json telemill::machine_sim
   LABELS "integration;slow"
   TIMEOUT 900
+  SERIAL)
+telemill_add_gtest(test_integration_hard_links
+  SOURCES test_hard_links.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 600
   SERIAL)
