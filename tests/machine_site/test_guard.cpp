@@ -292,6 +292,28 @@ TEST(GuardedInbox, FirstPointsAndForgottenStreams) {
   EXPECT_EQ(in.counts().first_points, GuardedInbox::kSlots + 3);
 }
 
+TEST(GuardedInbox, LinkQualityReachesTheCore) {
+  // Auto latency: the core chooses from the link's measure, which must pass
+  // through the guard (as in the PlayoutChoice tests).
+  CoreConfig cfg;
+  cfg.playout_latency_s = -1.0;
+  const MachineProfile p = sherline();
+  Harness h(p, cfg);
+  const MachinePoint home = P(10.0, 10.0, 20.0);
+  h.enable_and_home(home);
+  AnalyticPartGuard guard(analytic_scene_info("bump-ball", p));
+  GuardedInbox in(h.core(), guard, p);
+  LinkQuality q;
+  q.heartbeats = 100;
+  q.delay_spread_ns = 2'000'000'000;
+  in.on_link_quality(q);
+  const std::int64_t per = seconds_to_nanos(p.update_period_s()).count();
+  in.on_setpoint(stream_setpoint(0, per, home), h.now());
+  h.tick();
+  ASSERT_EQ(h.core().state(), MachineState::running);
+  EXPECT_GT(h.core().status().playout_latency_s, 2.0) << "the link's 2 s spread was taken";
+}
+
 // ---------------------------------------------------------------- the replay
 
 struct ReplayResult {

@@ -11,7 +11,8 @@
 // point of a stream gets check_point(). A move that enters the part goes to
 // the core as refused (Reason::inside_stencil), so the stream holds without
 // playing it, and every hold the machine can then start brakes on a path
-// the guard checked. Everything else is forwarded as it came.
+// the guard checked. Everything else (commands, peer liveliness, link
+// quality) is forwarded as it came.
 //
 // Threads: on_setpoint from one transport thread at a time (as the core
 // requires), the refusal log read from one other thread. No locks, no
@@ -65,6 +66,7 @@ class GuardedInbox final : public MachineInbox {
   void on_setpoint(const Setpoint& sp, MonoTime rx_time) noexcept override;
   void on_command(const Command& cmd, MonoTime rx_time) noexcept override { core_.on_command(cmd, rx_time); }
   void on_peer_alive(bool alive, MonoTime at) noexcept override { core_.on_peer_alive(alive, at); }
+  void on_link_quality(const LinkQuality& q) noexcept override { core_.on_link_quality(q); }
 
   // The next refusal record, from one thread other than the transport's.
   bool pop_refusal(GuardRefusal& out) noexcept { return log_.try_pop(out); }
