@@ -1,6 +1,7 @@
 // The part guard's checks and the inbox that runs them do not allocate,
 // while FCL's own fcl::collide does on every call (the reason the guard
-// runs FCL's traversal itself): the counting allocator watches both.
+// runs FCL's traversal itself): the counting allocator watches both. Also
+// pinned here: the FCL behaviour the guard's own traversal relies on.
 
 #include <fcl/fcl.h>
 #include <gtest/gtest.h>
@@ -93,6 +94,29 @@ TEST(GuardAlloc, FclCollideAllocatesOnEveryCall) {
     fcl::collide(&mesh_obj, &cap, req, res);
     EXPECT_GT(telemill::test::thread_allocations() - before, 0u) << "solver " << solver;
   }
+}
+
+// Pinned: the OBBRSS overlap test FCL's mesh-shape traversal runs reads
+// only the OBB half; the guard fills only that half of its shape's box.
+TEST(GuardFcl, ObbrssOverlapReadsOnlyTheObb) {
+  fcl::OBBRSSd a, b;
+  for (fcl::OBBRSSd* v : {&a, &b}) {
+    v->obb.axis.setIdentity();
+    v->obb.extent = fcl::Vector3d(1.0, 1.0, 1.0);
+    v->rss.axis.setIdentity();
+    v->rss.l[0] = v->rss.l[1] = 1.0;
+    v->rss.r = 1.0;
+  }
+  a.obb.To = fcl::Vector3d(0, 0, 0);
+  b.obb.To = fcl::Vector3d(1.5, 0, 0);  // the boxes overlap
+  a.rss.To = fcl::Vector3d(0, 0, 0);
+  b.rss.To = fcl::Vector3d(100.0, 0, 0);  // the swept spheres do not
+  const fcl::Matrix3d R = fcl::Matrix3d::Identity();
+  const fcl::Vector3d T = fcl::Vector3d::Zero();
+  EXPECT_TRUE(fcl::overlap(R, T, a, b));
+  b.obb.To = fcl::Vector3d(100.0, 0, 0);  // now the boxes are apart
+  b.rss.To = fcl::Vector3d(0.5, 0, 0);    // and the spheres meet
+  EXPECT_FALSE(fcl::overlap(R, T, a, b));
 }
 
 }  // namespace
