@@ -67,6 +67,7 @@ class GuardedInbox final : public MachineInbox {
   void on_command(const Command& cmd, MonoTime rx_time) noexcept override { core_.on_command(cmd, rx_time); }
   void on_peer_alive(bool alive, MonoTime at) noexcept override { core_.on_peer_alive(alive, at); }
   void on_link_quality(const LinkQuality& q) noexcept override { core_.on_link_quality(q); }
+  void on_peer_lost(const Origin& participant, MonoTime at) noexcept override { core_.on_peer_lost(participant, at); }
 
   // The next refusal record, from one thread other than the transport's.
   bool pop_refusal(GuardRefusal& out) noexcept { return log_.try_pop(out); }
