@@ -23,6 +23,7 @@
 #include "telemill/core/clock.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/core/scenes.hpp"
+#include "telemill/link/cli.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
 #include "telemill/link/machine_link.hpp"
@@ -125,6 +126,10 @@ int main(int argc, char** argv) {
   std::string impair;
   std::string qos_file;
   std::string scene;
+  // ---- discovery beyond one LAN ----
+  std::vector<std::string> peers;
+  bool no_multicast = false;
+  std::string bind;
 
   cli.add_option("--profile", profile_arg, "machine profile name (config/machines/NAME.toml) or file")
       ->capture_default_str();
@@ -161,6 +166,7 @@ int main(int argc, char** argv) {
                  "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
   cli.add_option("--scene", scene,
                  "the part, for the path monitor's stencil check (analytic scene name, scene file or bare STL)");
+  telemill::link::add_discovery_flags(cli, peers, no_multicast, bind);
   CLI11_PARSE(cli, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -235,10 +241,17 @@ int main(int argc, char** argv) {
       lo.transport = telemill::link::parse_transport(transport);
       lo.impairment = telemill::link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
+      telemill::link::apply_discovery_flags(lo, peers, no_multicast, bind);
       link = std::make_unique<telemill::link::MachineLink>(lo, watched, &latency);
       tee.attach(link.get());
       spdlog::info("link: DDS domain {}, machine id {}, {}, impairment: {}", domain, machine_id, transport,
                    telemill::link::describe(lo.impairment));
+      if (!peers.empty() || no_multicast) {
+        std::string list;
+        for (const auto& p : peers) list += (list.empty() ? "" : ", ") + p;
+        spdlog::info("link: unicast peers [{}], multicast {}{}", list, no_multicast ? "off" : "on",
+                     bind.empty() ? std::string() : ", bound to " + bind);
+      }
     }
 
     std::signal(SIGINT, on_signal);
@@ -274,6 +287,9 @@ int main(int argc, char** argv) {
     nlohmann::json link_json = nlohmann::json::object();
     if (link) {
       link_json = ms::link_stats_json(link->stats());
+      const telemill::link::RoundTripStats rt = link->round_trip();
+      link_json["round_trip_ms"] = {
+          {"count", rt.count}, {"p50", rt.p50_ms}, {"p99", rt.p99_ms}, {"min", rt.min_ms}, {"max", rt.max_ms}};
       link.reset();  // before the app it delivers into
       link_json["latency_ms"] = latency.json();
       link_json["first_lost_mono_s"] = watched.first_lost_mono_s();

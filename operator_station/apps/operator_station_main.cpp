@@ -14,6 +14,7 @@
 
 #include "run_setup.hpp"
 #include "station_edge.hpp"
+#include "telemill/link/cli.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/link/station_link.hpp"
@@ -36,6 +37,10 @@ int main(int argc, char** argv) {
   std::string expect_delay = "0";
   bool status_line_on = false;
   std::string device_timeout = "50ms";
+  // ---- discovery beyond one LAN ----
+  std::vector<std::string> peers;
+  bool no_multicast = false;
+  std::string bind;
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -79,6 +84,7 @@ int main(int argc, char** argv) {
                  "a device call blocking this long is a dead device (force zero, tool held until re-armed); "
                  "shorter stalls are the host's scheduling")
       ->capture_default_str();
+  link::add_discovery_flags(cli, peers, no_multicast, bind);
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
@@ -101,6 +107,7 @@ int main(int argc, char** argv) {
       lo.transport = link::parse_transport(transport);
       lo.impairment = link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
+      link::apply_discovery_flags(lo, peers, no_multicast, bind);
       dds = std::make_unique<link::StationLink>(lo, watched);
       spec.external_setpoints = dds.get();
       spec.external_commands = dds.get();
@@ -233,6 +240,9 @@ int main(int argc, char** argv) {
                     {"peer_lost", ls.peer_lost},
                     {"first_lost_mono_s", watched.first_lost_mono_s()},
                     {"machine_state_last_seen", std::string(to_string(watched.machine_state()))}};
+    const link::RoundTripStats rt = dds->round_trip();
+    extra["dds"]["round_trip_ms"] = {
+        {"count", rt.count}, {"p50", rt.p50_ms}, {"p99", rt.p99_ms}, {"min", rt.min_ms}, {"max", rt.max_ms}};
   }
   const std::string summary = run->app->summary_json(extra.dump());
   if (!summary_file.empty()) {

@@ -4,8 +4,8 @@ add_executable(telemill_link_peer link_peer.cpp)
 target_link_libraries(telemill_link_peer PRIVATE telemill::link CLI11::CLI11 telemill::options)
 
 telemill_add_gtest(test_link_units
-  SOURCES test_link_units.cpp
-  LIBS telemill::link
+  SOURCES test_link_units.cpp test_link_discovery.cpp
+  LIBS telemill::link CLI11::CLI11
   LABELS link
   TIMEOUT 120)
 

@@ -1,11 +1,14 @@
 #include "dds_support.hpp"
 
+#include <fastdds/rtps/common/PortParameters.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <random>
 #include <set>
@@ -80,6 +83,39 @@ void load_profiles_once(const std::string& file) {
   loaded.insert(file);
 }
 
+// ---- discovery beyond one LAN ----
+// Unicast peers, no multicast and a bind address on the participant QoS. A
+// locator with a null address listens on every allowed interface, and a null
+// port means the well-known port for this domain and participant id, so the
+// ports stay those of docs/link.md ("Ports") and a firewall can name them.
+void apply_discovery(const LinkOptions& o, dds::DomainParticipantQos& pqos,
+                     eprosima::fastdds::rtps::UDPv4TransportDescriptor* udp) {
+  using eprosima::fastrtps::rtps::IPLocator;
+  using eprosima::fastrtps::rtps::Locator_t;
+  auto& builtin = pqos.wire_protocol().builtin;
+  if (udp != nullptr && !o.bind_address.empty()) udp->interfaceWhiteList.push_back(o.bind_address);
+  for (const auto& text : o.peers) {
+    const PeerLocator p = parse_peer(text, "link: peer");
+    Locator_t loc(LOCATOR_KIND_UDPv4, p.port);
+    IPLocator::setIPv4(loc, p.address[0], p.address[1], p.address[2], p.address[3]);
+    builtin.initialPeersList.push_back(loc);
+  }
+  if (!o.multicast) {
+    builtin.metatrafficMulticastLocatorList.clear();
+    builtin.metatrafficUnicastLocatorList.clear();
+    Locator_t any(LOCATOR_KIND_UDPv4, 0);
+    builtin.metatrafficUnicastLocatorList.push_back(any);
+    pqos.wire_protocol().default_multicast_locator_list.clear();
+  } else if (!o.peers.empty()) {
+    // Listed peers replace the multicast group as announcement targets; keep
+    // it so that hosts on this LAN still find this one without a list.
+    Locator_t group(LOCATOR_KIND_UDPv4,
+                    eprosima::fastrtps::rtps::PortParameters{}.getMulticastPort(static_cast<uint32_t>(o.domain_id)));
+    IPLocator::setIPv4(group, 239, 255, 0, 1);
+    builtin.initialPeersList.push_back(group);
+  }
+}
+
 }  // namespace
 
 // ---- deleters ----
@@ -144,7 +180,9 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
   if (o.transport == TransportKind::shm) {
     low = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
   } else {
-    low = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    apply_discovery(o, pqos, udp.get());
+    low = udp;
   }
   pqos.transport().use_builtin_transports = false;
   pqos.transport().user_transports.clear();
@@ -265,9 +303,14 @@ void PeerMonitor::run() {
   auto next = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lk(mu_);
   while (!stop_) {
+    const std::int64_t echo_sent = peer_sent_ns_;
+    const std::int64_t echo_rx = peer_rx_ns_;
     lk.unlock();
     hb.counter(++counter);
-    hb.sent_time_ns(steady_ns());
+    const std::int64_t now = steady_ns();
+    hb.sent_time_ns(now);
+    hb.echo_sent_time_ns(echo_sent);
+    hb.echo_held_ns(echo_sent != 0 ? now - echo_rx : 0);
     if (writer_ != nullptr && writer_->write(&hb)) LinkCounters::inc(counters_.heartbeats_sent);
     next += period_;
     lk.lock();
@@ -288,6 +331,26 @@ bool PeerMonitor::wait_alive(std::chrono::nanoseconds timeout) const {
   return cv_.wait_for(lk, timeout, [this] { return alive_.load(std::memory_order_acquire); });
 }
 
+RoundTripStats PeerMonitor::round_trip() const {
+  std::vector<std::int64_t> v;
+  RoundTripStats r;
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    r.count = round_trip_count_;
+    v.assign(round_trips_ns_.begin(), round_trips_ns_.begin() + static_cast<std::ptrdiff_t>(std::min<std::uint64_t>(
+                                                                    round_trip_count_, kRoundTrips)));
+  }
+  if (v.empty()) return r;
+  std::sort(v.begin(), v.end());
+  auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
+  auto pct = [&](double q) { return ms(v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)]); };
+  r.p50_ms = pct(0.50);
+  r.p99_ms = pct(0.99);
+  r.min_ms = ms(v.front());
+  r.max_ms = ms(v.back());
+  return r;
+}
+
 void PeerMonitor::on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) {
   std::lock_guard<std::mutex> lk(mu_);
   alive_writers_ = s.alive_count;
@@ -304,7 +367,20 @@ void PeerMonitor::on_data_available(dds::DataReader* reader) {
       continue;
     }
     LinkCounters::inc(counters_.heartbeats_received);
+    const std::int64_t rx = steady_ns();
     std::lock_guard<std::mutex> lk(mu_);
+    peer_sent_ns_ = hb.sent_time_ns();
+    peer_rx_ns_ = rx;
+    // The echo is this side's own stamp: a value from the future or a
+    // holding time longer than the whole trip is not ours (a restarted
+    // process, a foreign writer) and is not counted.
+    if (hb.echo_sent_time_ns() > 0 && hb.echo_held_ns() >= 0) {
+      const std::int64_t rtt = rx - hb.echo_sent_time_ns() - hb.echo_held_ns();
+      if (hb.echo_sent_time_ns() <= rx && rtt >= 0) {
+        round_trips_ns_[round_trip_count_ % kRoundTrips] = rtt;
+        ++round_trip_count_;
+      }
+    }
     if (peer_incarnation_ != 0 && hb.incarnation() != peer_incarnation_) {
       // The peer restarted faster than its lease could expire: say so.
       LinkCounters::inc(counters_.peer_restarts);

@@ -183,6 +183,8 @@ class PeerMonitor final : public dds::DataReaderListener {
 
   bool alive() const noexcept { return alive_.load(std::memory_order_acquire); }
   bool wait_alive(std::chrono::nanoseconds timeout) const;
+  // The heartbeat ping so far (not for a real-time loop: it sorts a copy).
+  RoundTripStats round_trip() const;
 
   void on_data_available(dds::DataReader* reader) override;
   void on_liveliness_changed(dds::DataReader* reader, const dds::LivelinessChangedStatus& s) override;
@@ -211,6 +213,13 @@ class PeerMonitor final : public dds::DataReaderListener {
   bool stop_{false};
   int alive_writers_{0};
   std::uint64_t peer_incarnation_{0};
+  // The heartbeat ping (under mu_): the peer's last send stamp and when it
+  // arrived, and a window of measured round trips.
+  std::int64_t peer_sent_ns_{0};
+  std::int64_t peer_rx_ns_{0};
+  static constexpr std::size_t kRoundTrips = 8192;
+  std::vector<std::int64_t> round_trips_ns_ = std::vector<std::int64_t>(kRoundTrips);
+  std::uint64_t round_trip_count_{0};
   std::atomic<bool> alive_{false};
   std::thread thread_;
 };

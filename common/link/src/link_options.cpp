@@ -1,5 +1,6 @@
 #include "telemill/link/link_options.hpp"
 
+#include <charconv>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -18,6 +19,68 @@ std::string_view to_string(TransportKind t) {
   return t == TransportKind::shm ? "shm" : "udp";
 }
 
+// ---- discovery beyond one LAN ----
+namespace {
+
+std::string bad(std::string_view what, std::string_view text, const char* why) {
+  return std::string(what) + " = '" + std::string(text) + "': " + why;
+}
+
+// One decimal number in [lo, hi] filling all of `text`, no sign, no spaces.
+bool whole_number(std::string_view text, unsigned lo, unsigned hi, unsigned& out) {
+  if (text.empty() || text.size() > 5) return false;
+  for (char c : text) {
+    if (c < '0' || c > '9') return false;
+  }
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), out);
+  return r.ec == std::errc() && r.ptr == text.data() + text.size() && out >= lo && out <= hi;
+}
+
+}  // namespace
+
+std::string PeerLocator::address_text() const {
+  return std::to_string(address[0]) + "." + std::to_string(address[1]) + "." + std::to_string(address[2]) + "." +
+         std::to_string(address[3]);
+}
+
+PeerLocator parse_ipv4(std::string_view text, std::string_view what) {
+  PeerLocator p;
+  std::string_view rest = text;
+  for (int i = 0; i < 4; ++i) {
+    const auto dot = rest.find('.');
+    const std::string_view part = i < 3 ? rest.substr(0, dot) : rest;
+    if ((i < 3 && dot == std::string_view::npos) || (part.size() > 1 && part.front() == '0')) {
+      throw std::invalid_argument(bad(what, text, "expected an IPv4 address such as 10.231.1.2"));
+    }
+    unsigned v = 0;
+    if (!whole_number(part, 0, 255, v)) {
+      throw std::invalid_argument(bad(what, text, "expected an IPv4 address such as 10.231.1.2 (four numbers 0..255)"));
+    }
+    p.address[i] = static_cast<std::uint8_t>(v);
+    if (i < 3) rest.remove_prefix(dot + 1);
+  }
+  return p;
+}
+
+PeerLocator parse_peer(std::string_view text, std::string_view what) {
+  if (text.empty()) throw std::invalid_argument(std::string(what) + ": empty; expected ADDR or ADDR:PORT");
+  const auto colon = text.find(':');
+  PeerLocator p = parse_ipv4(text.substr(0, colon), what);
+  if (colon != std::string_view::npos) {
+    unsigned port = 0;
+    if (!whole_number(text.substr(colon + 1), 1, 65535, port)) {
+      throw std::invalid_argument(bad(what, text, "the port after ':' must be a number in 1..65535"));
+    }
+    p.port = static_cast<std::uint16_t>(port);
+  }
+  const bool any = p.address[0] == 0 && p.address[1] == 0 && p.address[2] == 0 && p.address[3] == 0;
+  if (any || p.address[0] >= 224) {
+    throw std::invalid_argument(
+        bad(what, text, "a peer must be a unicast address (not 0.0.0.0, multicast or broadcast)"));
+  }
+  return p;
+}
+
 void LinkOptions::validate() const {
   // Fast DDS maps the domain id to UDP ports; beyond 232 they overflow.
   if (domain_id < 0 || domain_id > 232) {
@@ -31,6 +94,13 @@ void LinkOptions::validate() const {
     throw std::invalid_argument("link: heartbeat_period must lie in [1 ms, 10 s]");
   }
   impairment.validate();
+  // ---- discovery beyond one LAN ----
+  for (const auto& peer : peers) parse_peer(peer, "link: peer");
+  if (!bind_address.empty()) parse_ipv4(bind_address, "link: bind address");
+  if (transport == TransportKind::shm && (!peers.empty() || !multicast || !bind_address.empty())) {
+    throw std::invalid_argument(
+        "link: peers, no-multicast and a bind address are UDP settings; transport = shm reaches only this host");
+  }
 }
 
 std::string default_qos_file() {

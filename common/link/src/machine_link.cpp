@@ -231,4 +231,8 @@ ImpairmentStats MachineLink::impairment_stats() const {
   return detail::impairment_stats(impl_->session);
 }
 
+RoundTripStats MachineLink::round_trip() const {
+  return impl_->monitor.round_trip();
+}
+
 }  // namespace telemill::link

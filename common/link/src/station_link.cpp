@@ -223,4 +223,8 @@ ImpairmentStats StationLink::impairment_stats() const {
   return detail::impairment_stats(impl_->session);
 }
 
+RoundTripStats StationLink::round_trip() const {
+  return impl_->monitor.round_trip();
+}
+
 }  // namespace telemill::link

@@ -12,10 +12,12 @@
 //        --jitter-order fifo|free --loss 3% --burst 5 --burst-model fixed|gilbert
 //        --reorder 1% --reorder-delay 20ms --stall-after 10s --stall-for 3s --seed 1
 //        --impair "delay=...,loss=..." (a whole spec; the single flags override it)
+//        --peer ADDR[:PORT] (repeatable) --no-multicast --bind ADDR
 
 #include <CLI/CLI.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
@@ -32,7 +34,31 @@ struct LinkFlags {
       stall_for;
   std::uint64_t seed{1};
   bool impairment_layer{false};
+  // ---- discovery beyond one LAN ----
+  std::vector<std::string> peers;
+  bool no_multicast{false};
+  std::string bind;
 };
+
+// ---- discovery beyond one LAN ----
+inline void add_discovery_flags(CLI::App& app, std::vector<std::string>& peers, bool& no_multicast, std::string& bind) {
+  app.add_option("--peer", peers, "unicast discovery peer ADDR or ADDR:PORT (repeat for several)")
+      ->take_all()
+      ->allow_extra_args(false);
+  app.add_flag("--no-multicast", no_multicast,
+               "no multicast discovery or data: only the --peer hosts are announced to");
+  app.add_option("--bind", bind, "bind the UDP transport to this local IPv4 address (default: every interface)");
+}
+
+// Fills the discovery part of `o` and checks it, naming the flag and the bad text.
+inline void apply_discovery_flags(LinkOptions& o, const std::vector<std::string>& peers, bool no_multicast,
+                                  const std::string& bind) {
+  for (const auto& p : peers) parse_peer(p, "--peer");
+  if (!bind.empty()) parse_ipv4(bind, "--bind");
+  o.peers = peers;
+  o.multicast = !no_multicast;
+  o.bind_address = bind;
+}
 
 inline void add_link_flags(CLI::App& app, LinkFlags& f) {
   app.add_option("--domain", f.domain, "DDS domain id (0..232)");
@@ -54,6 +80,7 @@ inline void add_link_flags(CLI::App& app, LinkFlags& f) {
   app.add_option("--stall-for", f.stall_for, "length of that stall");
   app.add_option("--seed", f.seed, "seed of the impairment's random stream");
   app.add_flag("--impairment-layer", f.impairment_layer, "insert the impairment layer even on a clean link");
+  add_discovery_flags(app, f.peers, f.no_multicast, f.bind);
 }
 
 inline LinkOptions to_options(const LinkFlags& f) {
@@ -79,6 +106,7 @@ inline LinkOptions to_options(const LinkFlags& f) {
   if (c.stall_for.count() > 0 && c.stall_after.count() < 0) c.stall_after = Nanos{0};
   if (f.impair.empty() || f.seed != 1) c.seed = f.seed;
   o.impairment = c;
+  apply_discovery_flags(o, f.peers, f.no_multicast, f.bind);
   o.validate();
   return o;
 }

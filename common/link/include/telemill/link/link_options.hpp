@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "telemill/link/impairment.hpp"
 
@@ -17,6 +18,22 @@ enum class TransportKind : std::uint8_t {
 };
 TransportKind parse_transport(std::string_view text);  // "udp" | "shm"
 std::string_view to_string(TransportKind t);
+
+// ---- discovery beyond one LAN ----
+// A unicast discovery peer: an IPv4 address and, optionally, the UDP port of
+// one participant's metatraffic. Port 0: the well-known metatraffic ports of
+// participant ids 0..3 of the domain (see docs/link.md, "Ports").
+struct PeerLocator {
+  std::uint8_t address[4]{0, 0, 0, 0};
+  std::uint16_t port{0};
+  std::string address_text() const;  // dotted quad
+};
+// "10.231.1.2" or "10.231.1.2:7412". Throws std::invalid_argument naming
+// `what` and quoting the text when it is not a dotted-quad IPv4 address with
+// an optional port in 1..65535.
+PeerLocator parse_peer(std::string_view text, std::string_view what);
+// A dotted-quad IPv4 address alone (for the bind address).
+PeerLocator parse_ipv4(std::string_view text, std::string_view what);
 
 struct LinkOptions {
   // DDS domain; give every test its own so they can run in parallel.
@@ -43,6 +60,20 @@ struct LinkOptions {
   std::chrono::nanoseconds heartbeat_period{std::chrono::milliseconds(50)};
   // Participant name shown by DDS tools; empty: "telemill-station-m<id>" / "telemill-machine-m<id>".
   std::string participant_name;
+
+  // ---- discovery beyond one LAN ----
+  // Unicast discovery peers, "ADDR" or "ADDR:PORT" (parse_peer). This
+  // participant announces itself to each; the peer answers to the unicast
+  // locators it announces. Needed wherever multicast does not reach the
+  // other host (across a router, most VPNs and clouds).
+  std::vector<std::string> peers;
+  // false: no multicast at all, neither for discovery nor for data; only the
+  // peers are announced to. The other side must then list this host, or be
+  // listed by it.
+  bool multicast{true};
+  // Bind the UDP transport to this one local IPv4 address (empty: every
+  // interface). On a host with several networks it keeps DDS on one.
+  std::string bind_address;
 
   void validate() const;
 };

@@ -39,6 +39,15 @@ struct LinkStats {
   std::uint64_t peer_restarts{0};              // heartbeat incarnation changed
 };
 
+// Round trip of the heartbeat ping (one side's heartbeat echoed in the
+// peer's next one, the peer's holding time subtracted): differences of this
+// side's own clock only, so the two hosts' clocks need not agree. Includes
+// the injected impairment of both directions.
+struct RoundTripStats {
+  std::uint64_t count{0};  // echoes measured (the window keeps the last 8192)
+  double p50_ms{0}, p99_ms{0}, min_ms{0}, max_ms{0};
+};
+
 // The live counters behind LinkStats.
 struct LinkCounters {
   std::atomic<std::uint64_t> setpoints_sent{0}, setpoints_dropped_local{0}, setpoints_refused_local{0},

@@ -61,6 +61,8 @@ class MachineLink final : public StatusSink {
   bool has_impairment_layer() const noexcept;
   void set_partitioned(bool on) noexcept;
   ImpairmentStats impairment_stats() const;
+  // Heartbeat round trip to the peer and back, on this host's clock alone.
+  RoundTripStats round_trip() const;
 
   struct Impl;
 

@@ -52,6 +52,8 @@ class StationLink final : public SetpointSink, public CommandSink {
   bool has_impairment_layer() const noexcept;
   void set_partitioned(bool on) noexcept;
   ImpairmentStats impairment_stats() const;
+  // Heartbeat round trip to the peer and back, on this host's clock alone.
+  RoundTripStats round_trip() const;
 
   struct Impl;
 
