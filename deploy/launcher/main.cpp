@@ -23,6 +23,7 @@
 #include "process.hpp"
 #include "summary.hpp"
 #include "telemill/core/clock.hpp"
+#include "telemill/link/link_options.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/operator_station/tasks.hpp"
 
@@ -63,7 +64,39 @@ struct Options {
   std::uint32_t machine_id{1};
   std::uint64_t seed{1};
   bool quiet{false};
+  // ---- two hosts (network namespaces) ----
+  std::vector<std::string> peers;  // passed to both children
+  bool no_multicast{false};
+  std::string machine_netns, station_netns;
 };
+
+// ---- two hosts (network namespaces) ----
+// `ip netns exec NAME` execs the program in place (no fork), so the child's
+// pid stays the program's and signals reach it.
+std::string find_ip() {
+  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
+    if (::access(p, X_OK) == 0) return p;
+  }
+  throw std::runtime_error("--machine-netns/--station-netns: the 'ip' program (iproute2) is not installed");
+}
+
+void check_netns(const std::string& name, const char* flag) {
+  if (name.empty()) return;
+  if (name.find('/') != std::string::npos || name == "." || name == "..") {
+    throw std::invalid_argument(std::string(flag) + " = '" + name + "': not a namespace name");
+  }
+  if (!fs::exists(fs::path("/run/netns") / name)) {
+    throw std::invalid_argument(std::string(flag) + " = '" + name +
+                                "': no such network namespace (see 'ip netns list'; deploy/netns makes them)");
+  }
+}
+
+std::vector<std::string> in_netns(const std::string& netns, std::vector<std::string> argv) {
+  if (netns.empty()) return argv;
+  std::vector<std::string> a = {find_ip(), "netns", "exec", netns};
+  a.insert(a.end(), argv.begin(), argv.end());
+  return a;
+}
 
 std::string impairment_spec(const Options& o, std::chrono::nanoseconds stall_at, std::chrono::nanoseconds stall_for) {
   std::string s = "delay=" + o.delay + ",jitter=" + o.jitter + ",dist=" + o.jitter_dist + ",order=" + o.jitter_order +
@@ -138,6 +171,12 @@ int main(int argc, char** argv) {
   cli.add_option("--kill", o.kill, "fault test: SIGKILL machine or operator at a time, e.g. machine@10s");
   cli.add_option("--restart-after", o.restart_after, "fault test: restart the killed process after this long");
   cli.add_flag("--quiet", o.quiet, "no live status line");
+  // ---- two hosts (network namespaces) ----
+  cli.add_option("--peer", o.peers, "unicast discovery peer ADDR[:PORT] for both children (repeat for several)")
+      ->allow_extra_args(false);
+  cli.add_flag("--no-multicast", o.no_multicast, "no multicast: the children find each other through --peer only");
+  cli.add_option("--machine-netns", o.machine_netns, "run the machine site in this network namespace (as root)");
+  cli.add_option("--station-netns", o.station_netns, "run the operator station in this network namespace (as root)");
   CLI11_PARSE(cli, argc, argv);
 
   try {
@@ -154,6 +193,15 @@ int main(int argc, char** argv) {
     const std::optional<Fault> fault = parse_fault(o);
     const std::string spec = impairment_spec(o, stall_at, stall_for);
     if (o.domain < 0) o.domain = 1 + static_cast<int>(::getpid() % 200);
+    // ---- two hosts (network namespaces) ----
+    for (const auto& p : o.peers) (void)telemill::link::parse_peer(p, "--peer");
+    check_netns(o.machine_netns, "--machine-netns");
+    check_netns(o.station_netns, "--station-netns");
+    if ((!o.machine_netns.empty() || !o.station_netns.empty()) && o.transport != "udp") {
+      throw std::invalid_argument("--transport " + o.transport +
+                                  ": the halves run on separate (network namespace) hosts, which share no memory; "
+                                  "use --transport udp");
+    }
 
     const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
     const fs::path out = fs::absolute(o.out);
@@ -166,6 +214,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> link_args = {
         "--link",    "dds",      "--domain", std::to_string(o.domain), "--transport",
         o.transport, "--impair", spec,       "--machine-id",           std::to_string(o.machine_id)};
+    for (const auto& p : o.peers) link_args.insert(link_args.end(), {"--peer", p});
+    if (o.no_multicast) link_args.push_back("--no-multicast");
     auto machine_argv = [&](int incarnation) {
       std::vector<std::string> a = {
           (bin / "machine_site").string(),
@@ -178,7 +228,7 @@ int main(int argc, char** argv) {
       // The machine site checks its path against the same part (defense in depth).
       a.insert(a.end(), {"--scene", o.scene.empty() ? telemill::default_scene_for_task(o.task) : o.scene});
       a.insert(a.end(), link_args.begin(), link_args.end());
-      return a;
+      return in_netns(o.machine_netns, a);
     };
     auto operator_argv = [&](int incarnation, std::chrono::nanoseconds run_for) {
       std::vector<std::string> a = {
@@ -206,7 +256,7 @@ int main(int argc, char** argv) {
       if (incarnation > 0) a.push_back("--anchor-on-status");
       if (!o.quiet && incarnation == 0) a.push_back("--status-line");
       a.insert(a.end(), link_args.begin(), link_args.end());
-      return a;
+      return in_netns(o.station_netns, a);
     };
 
     std::signal(SIGINT, on_signal);
@@ -215,6 +265,10 @@ int main(int argc, char** argv) {
     std::cerr << "telemill demo: " << o.task << " on " << o.profile << ", one-way delay " << o.delay
               << (o.jitter != "0" ? " +- " + o.jitter : "") << ", loss " << o.loss << ", domain " << o.domain
               << ", output in " << out.string() << "\n";
+    if (!o.machine_netns.empty() || !o.station_netns.empty()) {
+      std::cerr << "telemill demo: machine site in netns '" << o.machine_netns << "', operator station in netns '"
+                << o.station_netns << "'" << (o.no_multicast ? ", multicast off" : "") << "\n";
+    }
 
     auto machine = std::make_unique<Child>("machine_site", machine_argv(0), out / "machine_site.log");
     std::unique_ptr<Child> machine2;

@@ -89,6 +89,17 @@ Summary merge(const SummaryInputs& in) {
                 {{"p50", num(ma, "link.latency_ms.p50")},
                  {"p99", num(ma, "link.latency_ms.p99")},
                  {"max", num(ma, "link.latency_ms.max")}}},
+               // The heartbeat ping, on each side's own clock (valid across hosts).
+               {"round_trip_ms",
+                {{"count", u64(st, "dds.round_trip_ms.count")},
+                 {"p50", num(st, "dds.round_trip_ms.p50")},
+                 {"p99", num(st, "dds.round_trip_ms.p99")},
+                 {"max", num(st, "dds.round_trip_ms.max")}}},
+               {"round_trip_ms_at_machine",
+                {{"count", u64(ma, "link.round_trip_ms.count")},
+                 {"p50", num(ma, "link.round_trip_ms.p50")},
+                 {"p99", num(ma, "link.round_trip_ms.p99")},
+                 {"max", num(ma, "link.round_trip_ms.max")}}},
                {"lost_events_at_station", u64(st, "link.lost_events")},
                {"regained_events_at_station", u64(st, "link.regained_events")},
                {"lost_events_at_machine", u64(ma, "link.lost_events")}};
@@ -152,7 +163,9 @@ Summary merge(const SummaryInputs& in) {
     << "  link        one-way delay " << fmt("%.0f", s["delay_ms"].get<double>()) << " ms; sent " << sent
     << ", received " << received << ", executed " << executed << ", lost " << s["link"]["setpoints_lost"]
     << "; latency p50 " << fmt("%.1f", num(s, "link.latency_ms.p50")) << " ms, p99 "
-    << fmt("%.1f", num(s, "link.latency_ms.p99")) << " ms\n"
+    << fmt("%.1f", num(s, "link.latency_ms.p99")) << " ms; round trip p50 "
+    << fmt("%.1f", num(s, "link.round_trip_ms.p50")) << " ms, p99 " << fmt("%.1f", num(s, "link.round_trip_ms.p99"))
+    << " ms\n"
     << "  haptic      " << fmt("%.0f", num(s, "haptic_loop.rate_hz")) << " Hz, period jitter p50 "
     << fmt("%.1f", num(s, "haptic_loop.period_jitter_us.p50")) << " us, p99 "
     << fmt("%.1f", num(s, "haptic_loop.period_jitter_us.p99")) << " us, max "
