@@ -26,3 +26,15 @@ telemill_add_gtest(test_integration_faults
   LABELS "integration;slow"
   TIMEOUT 900
   SERIAL)
+
+# Two hosts made of network namespaces (deploy/netns, needs root; skipped
+# otherwise): one LAN, and two subnets across a router. Serial for the same
+# reason as the two-process runs; each run is about 10 s.
+telemill_add_gtest(test_integration_two_hosts
+  SOURCES test_two_hosts.cpp
+  LIBS nlohmann_json::nlohmann_json telemill::machine_sim
+  LABELS integration
+  TIMEOUT 180
+  SERIAL)
+target_compile_definitions(test_integration_two_hosts PRIVATE TELEMILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_integration_two_hosts telemill-demo machine_site operator_station)
