@@ -197,6 +197,33 @@ TEST(LinkProcesses, MachineReceivesStreamOverShm) {
   machine_receives(112, "shm");
 }
 
+// ---- discovery beyond one LAN ----
+// Both ends with multicast off find each other through a unicast peer alone
+// (here the loopback address; the namespace tests in tests/integration do it
+// between hosts), and each measures the heartbeat round trip on its own clock.
+TEST(LinkProcesses, UnicastPeersWithoutMulticast) {
+  RecordingMachineInbox inbox;
+  LinkOptions o = options(126);
+  o.peers = {"127.0.0.1"};
+  o.multicast = false;
+  MachineLink link(o, inbox);
+  auto station = spawn_peer(
+      "station", 126, {"--peer", "127.0.0.1", "--no-multicast", "--count", "2000", "--rate", "1000", "--session", "8"});
+  ASSERT_TRUE(station->started());
+  ASSERT_EQ(station->wait_exit(30s), 0);
+  EXPECT_TRUE(inbox.wait(2s, [&] { return !inbox.commands.empty(); }));
+  {
+    std::lock_guard<std::mutex> lk(inbox.mu);
+    expect_in_order(inbox.setpoints, 2000, 8);
+    EXPECT_EQ(inbox.invalid, 0);
+  }
+  const RoundTripStats rt = link.round_trip();
+  EXPECT_GT(rt.count, 0u) << "no heartbeat echo came back";
+  EXPECT_GE(rt.min_ms, 0.0);
+  EXPECT_LE(rt.min_ms, rt.p50_ms);
+  EXPECT_LE(rt.p50_ms, rt.max_ms);
+}
+
 namespace {
 // The machine's receive path loses 10% of packets in bursts of exactly 7.
 LinkStats lossy_run(int domain, std::uint32_t history, RecordingMachineInbox& inbox) {
