@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> peers;
   bool no_multicast = false;
   std::string bind;
+  std::string check_link;
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -85,6 +86,9 @@ int main(int argc, char** argv) {
                  "shorter stalls are the host's scheduling")
       ->capture_default_str();
   link::add_discovery_flags(cli, peers, no_multicast, bind);
+  cli.add_option("--check-link", check_link,
+                 "with --link dds: wait for the machine site, measure the link for this long (e.g. 10s), report, "
+                 "exit; sends no command");
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
@@ -140,6 +144,26 @@ int main(int argc, char** argv) {
       spdlog::error("operator_station: no machine site {} answered on DDS domain {} within {} s", spec.machine_id,
                     domain, std::chrono::duration<double>(wait).count());
       return 3;
+    }
+    if (!check_link.empty()) {
+      // ---- discovery beyond one LAN: a link check before any motion ----
+      std::chrono::nanoseconds for_how_long{0};
+      try {
+        for_how_long = link::parse_duration(check_link, "--check-link");
+      } catch (const std::exception& e) {
+        spdlog::error("operator_station: {}", e.what());
+        return 2;
+      }
+      std::this_thread::sleep_for(for_how_long);
+      const link::RoundTripStats rt = dds->round_trip();
+      const link::LinkStats ls = dds->stats();
+      const bool ok = dds->peer_alive() && rt.count > 0 && ls.status_received > 0 && ls.peer_lost == 0;
+      std::cout << "link check: machine site " << spec.machine_id << " on DDS domain " << domain << ": "
+                << (ok ? "OK" : "NOT OK") << "; heartbeat round trip p50 " << rt.p50_ms << " ms, p99 " << rt.p99_ms
+                << " ms, max " << rt.max_ms << " ms (" << rt.count << " echoes); status received " << ls.status_received
+                << ", peer lost " << ls.peer_lost << " times; machine state " << to_string(watched.machine_state())
+                << "; no command sent" << std::endl;
+      return ok ? 0 : 3;
     }
     if (!spec.anchor_on_first_status) {
       Command c;

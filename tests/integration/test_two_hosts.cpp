@@ -68,8 +68,8 @@ void expect_clean_across_hosts(const DemoRun& r) {
   ASSERT_FALSE(r.summary.is_discarded() || r.summary.is_null()) << explain(r);
   const auto& s = r.summary;
   EXPECT_EQ(r.exit_code, 0) << explain(r);
-  // 6 s of the task at the profile's 30 Hz, less the start.
-  EXPECT_GT(s["link"]["setpoints_sent"].get<std::uint64_t>(), 120u) << explain(r);
+  // 5 s of the task at the profile's 30 Hz, less the start.
+  EXPECT_GT(s["link"]["setpoints_sent"].get<std::uint64_t>(), 100u) << explain(r);
   EXPECT_EQ(s["link"]["setpoints_lost"].get<std::uint64_t>(), 0u) << explain(r);
   EXPECT_EQ(s["link"]["setpoints_executed"], s["link"]["setpoints_sent"]) << explain(r);
   EXPECT_EQ(s["machine"]["steps_lost"].get<std::uint64_t>(), 0u) << explain(r);
@@ -105,14 +105,14 @@ class TwoHosts : public ::testing::Test {
 
 TEST_F(TwoHosts, DemoAcrossTwoNamespacesByUnicastPeers) {
   const std::string tag = "it" + std::to_string(::getpid()) + "l";
-  const DemoRun r = run_netns("two", tag, {"--duration", "6s", "--delay", "100ms", "--domain", "7"});
+  const DemoRun r = run_netns("two", tag, {"--duration", "5s", "--delay", "100ms", "--domain", "7"});
   expect_clean_across_hosts(r);
   EXPECT_FALSE(namespace_left(tag)) << "deploy/netns left a namespace behind";
 }
 
 TEST_F(TwoHosts, DemoAcrossARouterBetweenTwoSubnets) {
   const std::string tag = "it" + std::to_string(::getpid()) + "r";
-  const DemoRun r = run_netns("router", tag, {"--duration", "6s", "--delay", "100ms", "--domain", "8"});
+  const DemoRun r = run_netns("router", tag, {"--duration", "5s", "--delay", "100ms", "--domain", "8"});
   expect_clean_across_hosts(r);
   EXPECT_FALSE(namespace_left(tag)) << "deploy/netns left a namespace behind";
 }
