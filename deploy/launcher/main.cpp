@@ -195,6 +195,11 @@ int main(int argc, char** argv) {
     if (o.domain < 0) o.domain = 1 + static_cast<int>(::getpid() % 200);
     // ---- two hosts (network namespaces) ----
     for (const auto& p : o.peers) (void)telemill::link::parse_peer(p, "--peer");
+    if (o.no_multicast && o.peers.empty()) {
+      throw std::invalid_argument(
+          "--no-multicast: needs at least one --peer (both children get the same list, and "
+          "without multicast nothing else announces one to the other)");
+    }
     check_netns(o.machine_netns, "--machine-netns");
     check_netns(o.station_netns, "--station-netns");
     if ((!o.machine_netns.empty() || !o.station_netns.empty()) && o.transport != "udp") {
