@@ -26,6 +26,12 @@ telemill_add_gtest(test_integration_faults
   LABELS "integration;slow"
   TIMEOUT 900
   SERIAL)
+telemill_add_gtest(test_integration_hard_links
+  SOURCES test_hard_links.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 600
+  SERIAL)
 
 # Two hosts made of network namespaces (deploy/netns, needs root; skipped
 # otherwise): one LAN, and two subnets across a router. Serial for the same
