@@ -14,6 +14,7 @@
 
 #include "run_setup.hpp"
 #include "station_edge.hpp"
+#include "telemill/link/cli.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/link/station_link.hpp"
@@ -38,6 +39,11 @@ int main(int argc, char** argv) {
   bool take_control = false;
   std::int64_t take_control_sent_ns = -1;
   std::string device_timeout = "50ms";
+  // ---- discovery beyond one LAN ----
+  std::vector<std::string> peers;
+  bool no_multicast = false;
+  std::string bind;
+  std::string check_link;
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -84,6 +90,10 @@ int main(int argc, char** argv) {
                  "a device call blocking this long is a dead device (force zero, tool held until re-armed); "
                  "shorter stalls are the host's scheduling")
       ->capture_default_str();
+  link::add_discovery_flags(cli, peers, no_multicast, bind);
+  cli.add_option("--check-link", check_link,
+                 "with --link dds: wait for the machine site, measure the link for this long (e.g. 10s), report, "
+                 "exit; sends no command");
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
@@ -107,6 +117,7 @@ int main(int argc, char** argv) {
       lo.transport = link::parse_transport(transport);
       lo.impairment = link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
+      link::apply_discovery_flags(lo, peers, no_multicast, bind);
       dds = std::make_unique<link::StationLink>(lo, watched);
       spec.external_setpoints = dds.get();
       spec.external_commands = dds.get();
@@ -139,6 +150,26 @@ int main(int argc, char** argv) {
       spdlog::error("operator_station: no machine site {} answered on DDS domain {} within {} s", spec.machine_id,
                     domain, std::chrono::duration<double>(wait).count());
       return 3;
+    }
+    if (!check_link.empty()) {
+      // ---- discovery beyond one LAN: a link check before any motion ----
+      std::chrono::nanoseconds for_how_long{0};
+      try {
+        for_how_long = link::parse_duration(check_link, "--check-link");
+      } catch (const std::exception& e) {
+        spdlog::error("operator_station: {}", e.what());
+        return 2;
+      }
+      std::this_thread::sleep_for(for_how_long);
+      const link::RoundTripStats rt = dds->round_trip();
+      const link::LinkStats ls = dds->stats();
+      const bool ok = dds->peer_alive() && rt.count > 0 && ls.status_received > 0 && ls.peer_lost == 0;
+      std::cout << "link check: machine site " << spec.machine_id << " on DDS domain " << domain << ": "
+                << (ok ? "OK" : "NOT OK") << "; heartbeat round trip p50 " << rt.p50_ms << " ms, p99 " << rt.p99_ms
+                << " ms, max " << rt.max_ms << " ms (" << rt.count << " echoes); status received " << ls.status_received
+                << ", peer lost " << ls.peer_lost << " times; machine state " << to_string(watched.machine_state())
+                << "; no command sent" << std::endl;
+      return ok ? 0 : 3;
     }
     if (!spec.anchor_on_first_status) {
       Command c;
@@ -265,6 +296,9 @@ int main(int argc, char** argv) {
                     {"peer_lost", ls.peer_lost},
                     {"first_lost_mono_s", watched.first_lost_mono_s()},
                     {"machine_state_last_seen", std::string(to_string(watched.machine_state()))}};
+    const link::RoundTripStats rt = dds->round_trip();
+    extra["dds"]["round_trip_ms"] = {
+        {"count", rt.count}, {"p50", rt.p50_ms}, {"p99", rt.p99_ms}, {"min", rt.min_ms}, {"max", rt.max_ms}};
     // Take-over: from the request to the machine reporting this station's
     // first session running, on this station's clock alone.
     const std::int64_t confirmed_ns = run->app->analysis_loop().stats().first_confirmed_ns;

@@ -426,7 +426,7 @@ std::string OperatorStationApp::summary_json(const std::string& extra_json_objec
                    {"awaiting_operator", awaiting_operator()},
                    {"flag_steps", flags}};
   const DurationHistogram& rt = analysis_->round_trip();
-  j["link"]["round_trip_ms"] = {{"count", rt.count()},
+  j["link"]["executed_round_trip_ms"] = {{"count", rt.count()},
                                 {"p50", static_cast<double>(rt.quantile_ns(0.5)) * 1e-6},
                                 {"p99", static_cast<double>(rt.quantile_ns(0.99)) * 1e-6},
                                 {"max", static_cast<double>(rt.max_ns()) * 1e-6}};

@@ -8,8 +8,8 @@ add_executable(telemill_link_intruder intruder.cpp)
 target_link_libraries(telemill_link_intruder PRIVATE telemill::link CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)
 
 telemill_add_gtest(test_link_units
-  SOURCES test_link_units.cpp
-  LIBS telemill::link
+  SOURCES test_link_units.cpp test_link_discovery.cpp
+  LIBS telemill::link CLI11::CLI11
   LABELS link
   TIMEOUT 120)
 
