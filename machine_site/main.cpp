@@ -23,6 +23,7 @@
 #include "telemill/core/clock.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/core/scenes.hpp"
+#include "telemill/link/cli.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/link_options.hpp"
 #include "telemill/link/machine_link.hpp"
@@ -125,6 +126,8 @@ int main(int argc, char** argv) {
   std::string impair;
   std::string qos_file;
   std::string scene;
+  std::string security_dir, identity;
+  bool insecure = false;
 
   cli.add_option("--profile", profile_arg, "machine profile name (config/machines/NAME.toml) or file")
       ->capture_default_str();
@@ -161,6 +164,7 @@ int main(int argc, char** argv) {
                  "Fast DDS XML profiles (default: FASTRTPS_DEFAULT_PROFILES_FILE or the shipped one)");
   cli.add_option("--scene", scene,
                  "the part, for the path monitor's stencil check (analytic scene name, scene file or bare STL)");
+  telemill::link::add_security_flags(cli, security_dir, identity, insecure);
   CLI11_PARSE(cli, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -235,6 +239,9 @@ int main(int argc, char** argv) {
       lo.transport = telemill::link::parse_transport(transport);
       lo.impairment = telemill::link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
+      telemill::link::apply_security_flags(lo, security_dir, identity, insecure);
+      telemill::link::require_security_choice(lo);
+      spdlog::info("link: {}", telemill::link::describe_security(lo));
       link = std::make_unique<telemill::link::MachineLink>(lo, watched, &latency);
       tee.attach(link.get());
       spdlog::info("link: DDS domain {}, machine id {}, {}, impairment: {}", domain, machine_id, transport,

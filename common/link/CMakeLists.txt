@@ -9,11 +9,15 @@ add_library(telemill_link
   src/dds_support.cpp
   src/station_link.cpp
   src/machine_link.cpp
+  src/security.cpp
 )
 add_library(telemill::link ALIAS telemill_link)
 target_include_directories(telemill_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(telemill_link
   PUBLIC telemill_core telemill_idl fastrtps fastcdr Threads::Threads
   PRIVATE telemill::options spdlog::spdlog)
+# DDS Security: the credential checks read certificates and S/MIME with OpenSSL.
+find_package(OpenSSL REQUIRED)
+target_link_libraries(telemill_link PRIVATE OpenSSL::Crypto)
 # Shipped QoS profiles, found relative to the source tree (no install step).
 target_compile_definitions(telemill_link PRIVATE TELEMILL_QOS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy/qos")

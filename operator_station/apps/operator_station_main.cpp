@@ -14,6 +14,7 @@
 
 #include "run_setup.hpp"
 #include "station_edge.hpp"
+#include "telemill/link/cli.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/parse.hpp"
 #include "telemill/link/station_link.hpp"
@@ -36,6 +37,8 @@ int main(int argc, char** argv) {
   std::string expect_delay = "0";
   bool status_line_on = false;
   std::string device_timeout = "50ms";
+  std::string security_dir, identity;
+  bool insecure = false;
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -79,6 +82,7 @@ int main(int argc, char** argv) {
                  "a device call blocking this long is a dead device (force zero, tool held until re-armed); "
                  "shorter stalls are the host's scheduling")
       ->capture_default_str();
+  link::add_security_flags(cli, security_dir, identity, insecure);
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
@@ -101,6 +105,9 @@ int main(int argc, char** argv) {
       lo.transport = link::parse_transport(transport);
       lo.impairment = link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
+      link::apply_security_flags(lo, security_dir, identity, insecure);
+      link::require_security_choice(lo);
+      spdlog::info("link: {}", link::describe_security(lo));
       dds = std::make_unique<link::StationLink>(lo, watched);
       spec.external_setpoints = dds.get();
       spec.external_commands = dds.get();

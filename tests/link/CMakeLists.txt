@@ -1,6 +1,6 @@
 # Link tests. The multi-process tests spawn telemill_link_peer; each test has
 # its own DDS domain id (110..129) so ctest can run them in parallel.
-add_executable(telemill_link_peer link_peer.cpp)
+add_executable(telemill_link_peer link_peer.cpp attack.cpp)
 target_link_libraries(telemill_link_peer PRIVATE telemill::link CLI11::CLI11 telemill::options)
 
 telemill_add_gtest(test_link_units

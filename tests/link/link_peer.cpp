@@ -6,9 +6,17 @@
 //                   rejected_total = order violations, executed = commands);
 //                   acknowledges every command.
 //   --role station  runs a StationLink; waits for the machine site, streams
-//                   --count setpoints at --rate Hz in session --session, sends
+//                   --count setpoints at --rate Hz in session --session (x
+//                   counting up 1 um per setpoint, y fixed at --y-mm), sends
 //                   one command, then lingers --linger seconds and exits 0.
-// Prints "READY" once its endpoint exists and "PEER_ALIVE 0|1" on changes.
+//   --role attack   a hostile participant (tests/link/attack.hpp) in the
+//                   partition of --machine-id for --duration seconds, with the
+//                   credentials given (--security/--identity, optionally
+//                   forged --permissions-ca/--governance/--permissions) or
+//                   none (--insecure); prints "ATTACK ..." with what it got.
+// Like the real binaries it refuses to start without --security or --insecure.
+// Prints "MODE secured|insecure", "READY" once its endpoint exists and
+// "PEER_ALIVE 0|1" on changes.
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -18,6 +26,7 @@
 #include <string>
 #include <thread>
 
+#include "attack.hpp"
 #include "telemill/link/cli.hpp"
 #include "telemill/link/machine_link.hpp"
 #include "telemill/link/parse.hpp"
@@ -109,7 +118,8 @@ int run_machine(const LinkOptions& o, double duration_s) {
   return 0;
 }
 
-int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::uint64_t session, double linger_s) {
+int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::uint64_t session, double linger_s,
+                double y_mm) {
   StationPrint inbox;
   StationLink link(o, inbox);
   std::printf("READY\n");
@@ -129,7 +139,7 @@ int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::
   for (std::uint64_t i = 0; i < count && !g_stop.load(); ++i) {
     sp.sequence = i;
     sp.source_time_ns = std::chrono::steady_clock::now().time_since_epoch().count();
-    sp.p_M = MachinePoint(0.001 * static_cast<double>(i), 0.0, 0.0);
+    sp.p_M = MachinePoint(0.001 * static_cast<double>(i), y_mm, 0.0);
     link.send_setpoint(sp);
     next += period;
     std::this_thread::sleep_until(next);
@@ -157,21 +167,38 @@ int main(int argc, char** argv) {
   std::string role;
   LinkFlags flags;
   std::uint64_t count = 1000, session = 1;
-  double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0;
-  app.add_option("--role", role, "machine | station")->required();
+  double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0, y_mm = 0.0;
+  std::string forged_permissions_ca, forged_governance, forged_permissions;
+  app.add_option("--role", role, "machine | station | attack")->required();
   add_link_flags(app, flags);
   app.add_option("--count", count);
   app.add_option("--rate", rate_hz);
   app.add_option("--session", session);
   app.add_option("--duration", duration_s);
   app.add_option("--linger", linger_s);
+  app.add_option("--y-mm", y_mm, "station: the y coordinate of every setpoint");
+  app.add_option("--permissions-ca", forged_permissions_ca, "attack: this permissions CA instead of the directory's");
+  app.add_option("--governance", forged_governance, "attack: this signed governance instead of the directory's");
+  app.add_option("--permissions", forged_permissions, "attack: these signed permissions instead of the identity's");
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
   try {
-    const LinkOptions o = to_options(flags);
+    LinkOptions o = to_options(flags);
+    require_security_choice(o);
+    std::printf("MODE %s\n", o.secured() ? "secured" : "insecure");
+    std::fflush(stdout);
     if (role == "machine") return run_machine(o, duration_s);
-    if (role == "station") return run_station(o, count, rate_hz, session, linger_s);
+    if (role == "station") return run_station(o, count, rate_hz, session, linger_s, y_mm);
+    if (role == "attack") {
+      o.security.permissions_ca = forged_permissions_ca;
+      o.security.governance = forged_governance;
+      o.security.permissions = forged_permissions;
+      std::printf("READY\n");
+      std::fflush(stdout);
+      std::printf("%s\n", test::to_string(test::run_attack(o, duration_s > 0 ? duration_s : 5.0)).c_str());
+      return 0;
+    }
     std::fprintf(stderr, "unknown role '%s'\n", role.c_str());
     return 2;
   } catch (const std::exception& e) {

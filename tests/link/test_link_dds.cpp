@@ -34,7 +34,8 @@ using telemill::link::test::Child;
 namespace {
 
 std::unique_ptr<Child> spawn_peer(const std::string& role, int domain, std::vector<std::string> extra = {}) {
-  std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", role, "--domain", std::to_string(domain)};
+  // The unsecured library default on this side, so the peer is told --insecure.
+  std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", role, "--domain", std::to_string(domain), "--insecure"};
   args.insert(args.end(), extra.begin(), extra.end());
   return std::make_unique<Child>(args);
 }

@@ -155,10 +155,15 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
     pqos.transport().user_transports.push_back(low);
   }
 
+  const bool secured = apply_security(o, pqos);
+
   participant_log_ = std::make_unique<ParticipantLog>(name);
   participant_ = ParticipantPtr(factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos,
                                                             participant_log_.get(), dds::StatusMask::none()));
-  if (!participant_) fail("cannot create the DDS participant on domain " + std::to_string(o.domain_id));
+  if (!participant_) {
+    fail("cannot create the DDS participant on domain " + std::to_string(o.domain_id) +
+         (secured ? ": " + secured_creation_hint(security_files_) : std::string()));
+  }
 
   // One partition per machine id: endpoints of other machines on the same
   // domain never match, so neither data nor liveliness can cross over.
@@ -170,6 +175,17 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
   subq.partition().push_back(partition_name(o.machine_id).c_str());
   subscriber_ = SubscriberPtr(participant_->create_subscriber(subq), SubscriberDeleter{participant_.get()});
   if (!subscriber_) fail("cannot create the subscriber");
+}
+
+// ---- security ----
+bool DomainSession::apply_security(const LinkOptions& o, dds::DomainParticipantQos& pqos) {
+  if (!o.secured()) return false;
+  security_files_ = resolve_security_files(o.security);
+  check_security_files(security_files_, o.domain_id, o.machine_id);
+  for (const auto& [key, value] : security_properties(security_files_)) {
+    pqos.properties().properties().emplace_back(key, value);
+  }
+  return true;
 }
 
 DomainSession::~DomainSession() {

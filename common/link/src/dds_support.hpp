@@ -156,6 +156,11 @@ class DomainSession {
 
  private:
   std::string qos_file_;
+  // ---- security ----
+  // Checks the credentials (naming any problem) and sets the plugin
+  // properties; false when the link runs unsecured.
+  bool apply_security(const LinkOptions& o, dds::DomainParticipantQos& pqos);
+  SecurityFiles security_files_;
   std::shared_ptr<LinkImpairment> impairment_;
   std::unique_ptr<ParticipantLog> participant_log_;
   // Declared after what they use, so they are destroyed first.

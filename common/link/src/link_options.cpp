@@ -31,6 +31,30 @@ void LinkOptions::validate() const {
     throw std::invalid_argument("link: heartbeat_period must lie in [1 ms, 10 s]");
   }
   impairment.validate();
+  if (insecure && security.requested()) {
+    throw std::invalid_argument("link: --insecure together with security settings (--security/--identity): choose one");
+  }
+  if (security.requested() && security.identity.empty() && security.certificate.empty()) {
+    throw std::invalid_argument("link: security needs the identity to use (--identity NAME)");
+  }
+}
+
+// ---- security ----
+void require_security_choice(const LinkOptions& o) {
+  if (o.secured() || o.insecure) return;
+  throw std::invalid_argument(
+      "the DDS link needs --security DIR --identity NAME (credentials made by `deploy/telemill pki init DIR` and "
+      "`deploy/telemill pki add DIR --role station|machine --name NAME --machines ID`), or --insecure to run "
+      "without authentication and encryption, so that anyone on the network can drive the machine");
+}
+
+std::string describe_security(const LinkOptions& o) {
+  if (!o.secured()) {
+    return "INSECURE: no authentication, no access control, no encryption (anyone on the domain can drive it)";
+  }
+  const std::string who = !o.security.identity.empty() ? o.security.identity : o.security.certificate;
+  return "secured (DDS Security: PKI-DH, permissions, AES-GCM), identity '" + who + "'" +
+         (o.security.dir.empty() ? std::string() : " from " + o.security.dir);
 }
 
 std::string default_qos_file() {

@@ -12,6 +12,7 @@
 //        --jitter-order fifo|free --loss 3% --burst 5 --burst-model fixed|gilbert
 //        --reorder 1% --reorder-delay 20ms --stall-after 10s --stall-for 3s --seed 1
 //        --impair "delay=...,loss=..." (a whole spec; the single flags override it)
+//        --security DIR --identity NAME | --insecure (see add_security_flags)
 
 #include <CLI/CLI.hpp>
 #include <stdexcept>
@@ -32,7 +33,25 @@ struct LinkFlags {
       stall_for;
   std::uint64_t seed{1};
   bool impairment_layer{false};
+  // ---- security ----
+  std::string security_dir, identity;
+  bool insecure{false};
 };
+
+// ---- security ----
+// --security DIR --identity NAME (credentials of `deploy/telemill pki`) or
+// --insecure. A binary calls require_security_choice(to_options(flags)) to
+// refuse a start that chose neither.
+inline void add_security_flags(CLI::App& app, std::string& dir, std::string& identity, bool& insecure) {
+  app.add_option("--security", dir, "DDS Security credentials directory (made by: deploy/telemill pki init DIR)");
+  app.add_option("--identity", identity, "identity in the --security directory (deploy/telemill pki add ... --name)");
+  app.add_flag("--insecure", insecure, "run the DDS link without authentication, access control or encryption");
+}
+inline void apply_security_flags(LinkOptions& o, const std::string& dir, const std::string& identity, bool insecure) {
+  o.security.dir = dir;
+  o.security.identity = identity;
+  o.insecure = insecure;
+}
 
 inline void add_link_flags(CLI::App& app, LinkFlags& f) {
   app.add_option("--domain", f.domain, "DDS domain id (0..232)");
@@ -54,6 +73,7 @@ inline void add_link_flags(CLI::App& app, LinkFlags& f) {
   app.add_option("--stall-for", f.stall_for, "length of that stall");
   app.add_option("--seed", f.seed, "seed of the impairment's random stream");
   app.add_flag("--impairment-layer", f.impairment_layer, "insert the impairment layer even on a clean link");
+  add_security_flags(app, f.security_dir, f.identity, f.insecure);
 }
 
 inline LinkOptions to_options(const LinkFlags& f) {
@@ -79,6 +99,7 @@ inline LinkOptions to_options(const LinkFlags& f) {
   if (c.stall_for.count() > 0 && c.stall_after.count() < 0) c.stall_after = Nanos{0};
   if (f.impair.empty() || f.seed != 1) c.seed = f.seed;
   o.impairment = c;
+  apply_security_flags(o, f.security_dir, f.identity, f.insecure);
   o.validate();
   return o;
 }

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "telemill/link/impairment.hpp"
+#include "telemill/link/security.hpp"
 
 namespace telemill::link {
 
@@ -44,8 +45,26 @@ struct LinkOptions {
   // Participant name shown by DDS tools; empty: "telemill-station-m<id>" / "telemill-machine-m<id>".
   std::string participant_name;
 
+  // ---- security ----
+  // DDS Security (authentication, access control, AES-GCM on every topic)
+  // when any setting of `security` is given. The library default, for code
+  // that builds LinkOptions by hand (the tests), is unsecured; the binaries
+  // refuse to start unless --security or --insecure says which (cli.hpp).
+  SecurityOptions security{};
+  // Set by --insecure: the caller chose to run without security. Refused
+  // together with security settings.
+  bool insecure{false};
+  bool secured() const noexcept { return security.requested(); }
+
   void validate() const;
 };
+
+// ---- security ----
+// For binaries: throws std::invalid_argument, saying how to make credentials,
+// unless the options ask for security or explicitly for --insecure.
+void require_security_choice(const LinkOptions& o);
+// "secured (identity NAME, DIR)" or "INSECURE (...)", for the start-up log.
+std::string describe_security(const LinkOptions& o);
 
 // The shipped profile file (compiled-in path into the source tree).
 std::string default_qos_file();

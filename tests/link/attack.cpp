@@ -1,0 +1,216 @@
+#include "attack.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "telemill/link/convert.hpp"
+#include "telemill/link/guarded_types.hpp"
+#include "telemill/link/security.hpp"
+
+namespace telemill::link::test {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+struct Counter final : dds::DataWriterListener, dds::DataReaderListener {
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& s) override {
+    writer_matched.store(s.current_count);
+  }
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
+    reader_matched.store(s.current_count);
+  }
+  void on_data_available(dds::DataReader* r) override {
+    dds::SampleInfo info;
+    while (r->take_next_sample(buffer, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) read.fetch_add(1);
+    }
+  }
+  void* buffer{nullptr};
+  std::atomic<int> writer_matched{0}, reader_matched{0};
+  std::atomic<std::uint64_t> read{0};
+};
+
+struct TopicSpec {
+  const char* name;
+  const char* writer_profile;
+  const char* reader_profile;
+  std::size_t type;  // 0 setpoints, 1 status, 2 command, 3 ack, 4 heartbeat
+};
+
+constexpr std::array<TopicSpec, 6> kTopics{{
+    {"telemill/setpoints", "telemill_setpoint_writer", "telemill_setpoint_reader", 0},
+    {"telemill/status", "telemill_status_writer", "telemill_status_reader", 1},
+    {"telemill/commands", "telemill_command_writer", "telemill_command_reader", 2},
+    {"telemill/acks", "telemill_ack_writer", "telemill_ack_reader", 3},
+    {"telemill/heartbeat/station", "telemill_heartbeat_writer", "telemill_heartbeat_reader", 4},
+    {"telemill/heartbeat/machine", "telemill_heartbeat_writer", "telemill_heartbeat_reader", 4},
+}};
+
+}  // namespace
+
+std::string to_string(const AttackReport& r) {
+  return "ATTACK participant=" + std::to_string(r.participant ? 1 : 0) + " topics=" + std::to_string(r.topics) +
+         " writers=" + std::to_string(r.writers) + " readers=" + std::to_string(r.readers) +
+         " writer_matches=" + std::to_string(r.writer_matches) + " reader_matches=" + std::to_string(r.reader_matches) +
+         " written=" + std::to_string(r.written) + " read=" + std::to_string(r.read);
+}
+
+AttackReport run_attack(const LinkOptions& o, double duration_s) {
+  AttackReport rep;
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  factory->load_XML_profiles_file(default_qos_file());
+  dds::DomainParticipantQos pq;
+  factory->get_participant_qos_from_profile("telemill_participant", pq);
+  pq.name("attacker");
+  pq.transport().use_builtin_transports = false;
+  pq.transport().user_transports.clear();
+  pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+  // Credentials go straight to the plugins: an attacker runs no checks of ours.
+  if (o.security.requested()) {
+    for (const auto& [k, v] : security_properties(resolve_security_files(o.security))) {
+      pq.properties().properties().emplace_back(k, v);
+    }
+  }
+  dds::DomainParticipant* p = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pq, nullptr, dds::StatusMask::none());
+  if (p == nullptr) return rep;
+  rep.participant = true;
+
+  std::array<dds::TypeSupport, 5> types{
+      dds::TypeSupport(new GuardedSetpointBatchType()), dds::TypeSupport(new GuardedStatusType()),
+      dds::TypeSupport(new GuardedCommandType()), dds::TypeSupport(new GuardedAckType()),
+      dds::TypeSupport(new GuardedHeartbeatType())};
+  for (auto& t : types) t.register_type(p);
+
+  const std::string partition = "telemill/m" + std::to_string(o.machine_id);
+  dds::PublisherQos pubq;
+  pubq.partition().push_back(partition.c_str());
+  dds::SubscriberQos subq;
+  subq.partition().push_back(partition.c_str());
+  dds::Publisher* pub = p->create_publisher(pubq);
+  dds::Subscriber* sub = p->create_subscriber(subq);
+
+  telemill_idl::SetpointBatch batch_buf;
+  telemill_idl::MachineStatusWire status_buf;
+  telemill_idl::CommandWire command_buf;
+  telemill_idl::CommandAckWire ack_buf;
+  telemill_idl::Heartbeat hb_buf;
+  std::array<void*, 5> buffers{&batch_buf, &status_buf, &command_buf, &ack_buf, &hb_buf};
+
+  std::array<Counter, kTopics.size()> counters;
+  std::array<dds::DataWriter*, kTopics.size()> writers{};
+  std::array<dds::DataReader*, kTopics.size()> readers{};
+  for (std::size_t i = 0; i < kTopics.size(); ++i) {
+    const TopicSpec& t = kTopics[i];
+    dds::Topic* topic = p->create_topic(t.name, types[t.type].get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) continue;
+    ++rep.topics;
+    counters[i].buffer = buffers[t.type];
+    dds::DataWriterQos wq;
+    if (pub != nullptr && pub->get_datawriter_qos_from_profile(t.writer_profile, wq) == ReturnCode_t::RETCODE_OK) {
+      writers[i] = pub->create_datawriter(topic, wq, &counters[i], dds::StatusMask::publication_matched());
+      if (writers[i] != nullptr) ++rep.writers;
+    }
+    dds::DataReaderQos rq;
+    if (sub != nullptr && sub->get_datareader_qos_from_profile(t.reader_profile, rq) == ReturnCode_t::RETCODE_OK) {
+      dds::StatusMask m = dds::StatusMask::subscription_matched();
+      m << dds::StatusMask::data_available();
+      readers[i] = sub->create_datareader(topic, rq, &counters[i], m);
+      if (readers[i] != nullptr) ++rep.readers;
+    }
+  }
+
+  // Well-formed samples a station or a machine would write. The setpoint
+  // stream starts where a homed machine stands, as a real one must.
+  const std::uint32_t mid = o.machine_id;
+  const auto start = std::chrono::steady_clock::now();
+  std::uint64_t n = 0;
+  while (std::chrono::steady_clock::now() - start < std::chrono::duration<double>(duration_s)) {
+    const auto now_ns = std::chrono::steady_clock::now().time_since_epoch().count();
+    for (std::size_t i = 0; i < kTopics.size(); ++i) {
+      if (writers[i] == nullptr) continue;
+      bool ok = false;
+      switch (kTopics[i].type) {
+        case 0: {
+          Setpoint sp;
+          sp.machine_id = mid;
+          sp.session_id = 666;
+          sp.sequence = n;
+          sp.period_ns = 10'000'000;
+          sp.source_time_ns = now_ns;
+          sp.p_M = MachinePoint(0.01 * static_cast<double>(n), 0.0, 0.0);
+          batch_buf.machine_id(mid);
+          batch_buf.session_id(666);
+          batch_buf.count(1);
+          to_wire(sp, now_ns, batch_buf.history()[0]);
+          ok = writers[i]->write(&batch_buf);
+          break;
+        }
+        case 1: {
+          MachineStatus st;
+          st.machine_id = mid;
+          st.state = MachineState::running;
+          to_wire(st, status_buf);
+          ok = writers[i]->write(&status_buf);
+          break;
+        }
+        case 2: {
+          Command c;
+          c.machine_id = mid;
+          c.command_id = 900 + n;
+          c.type = n % 2 == 0 ? CommandType::enable : CommandType::home;
+          to_wire(c, command_buf);
+          ok = writers[i]->write(&command_buf);
+          break;
+        }
+        case 3: {
+          CommandAck a;
+          a.machine_id = mid;
+          a.command_id = 1;
+          a.accepted = true;
+          to_wire(a, ack_buf);
+          ok = writers[i]->write(&ack_buf);
+          break;
+        }
+        default: {
+          hb_buf.machine_id(mid);
+          hb_buf.incarnation(0xbadc0ffee);
+          hb_buf.counter(n);
+          hb_buf.sent_time_ns(now_ns);
+          ok = writers[i]->write(&hb_buf);
+          break;
+        }
+      }
+      if (ok) ++rep.written;
+    }
+    ++n;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (auto& c : counters) {
+    rep.writer_matches += c.writer_matched.load();
+    rep.reader_matches += c.reader_matched.load();
+    rep.read += c.read.load();
+  }
+  p->delete_contained_entities();
+  factory->delete_participant(p);
+  return rep;
+}
+
+}  // namespace telemill::link::test
