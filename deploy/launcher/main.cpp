@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -20,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "demo_pki.hpp"
 #include "process.hpp"
 #include "summary.hpp"
 #include "telemill/core/clock.hpp"
@@ -63,6 +65,9 @@ struct Options {
   std::uint32_t machine_id{1};
   std::uint64_t seed{1};
   bool quiet{false};
+  // ---- security ----
+  std::string pki{"out/pki"};
+  bool insecure{false};
 };
 
 std::string impairment_spec(const Options& o, std::chrono::nanoseconds stall_at, std::chrono::nanoseconds stall_for) {
@@ -138,6 +143,9 @@ int main(int argc, char** argv) {
   cli.add_option("--kill", o.kill, "fault test: SIGKILL machine or operator at a time, e.g. machine@10s");
   cli.add_option("--restart-after", o.restart_after, "fault test: restart the killed process after this long");
   cli.add_flag("--quiet", o.quiet, "no live status line");
+  cli.add_option("--pki", o.pki, "DDS Security credentials of the demo, made on first use (deploy/telemill pki)")
+      ->capture_default_str();
+  cli.add_flag("--insecure", o.insecure, "run the link without DDS Security (no authentication, no encryption)");
   CLI11_PARSE(cli, argc, argv);
 
   try {
@@ -166,6 +174,16 @@ int main(int argc, char** argv) {
     std::vector<std::string> link_args = {
         "--link",    "dds",      "--domain", std::to_string(o.domain), "--transport",
         o.transport, "--impair", spec,       "--machine-id",           std::to_string(o.machine_id)};
+    // ---- security: secured unless --insecure, with the demo's own PKI ----
+    std::vector<std::string> machine_security = {"--insecure"}, station_security = {"--insecure"};
+    std::string security_mode = "insecure";
+    if (!o.insecure) {
+      const fs::path pki = fs::absolute(o.pki);
+      const telemill::demo::DemoIdentities ids = telemill::demo::ensure_demo_pki(pki, o.machine_id);
+      machine_security = {"--security", pki.string(), "--identity", ids.machine};
+      station_security = {"--security", pki.string(), "--identity", ids.station};
+      security_mode = "secured";
+    }
     auto machine_argv = [&](int incarnation) {
       std::vector<std::string> a = {
           (bin / "machine_site").string(),
@@ -178,6 +196,7 @@ int main(int argc, char** argv) {
       // The machine site checks its path against the same part (defense in depth).
       a.insert(a.end(), {"--scene", o.scene.empty() ? telemill::default_scene_for_task(o.task) : o.scene});
       a.insert(a.end(), link_args.begin(), link_args.end());
+      a.insert(a.end(), machine_security.begin(), machine_security.end());
       return a;
     };
     auto operator_argv = [&](int incarnation, std::chrono::nanoseconds run_for) {
@@ -206,6 +225,7 @@ int main(int argc, char** argv) {
       if (incarnation > 0) a.push_back("--anchor-on-status");
       if (!o.quiet && incarnation == 0) a.push_back("--status-line");
       a.insert(a.end(), link_args.begin(), link_args.end());
+      a.insert(a.end(), station_security.begin(), station_security.end());
       return a;
     };
 
@@ -214,6 +234,7 @@ int main(int argc, char** argv) {
 
     std::cerr << "telemill demo: " << o.task << " on " << o.profile << ", one-way delay " << o.delay
               << (o.jitter != "0" ? " +- " + o.jitter : "") << ", loss " << o.loss << ", domain " << o.domain
+              << ", link " << (o.insecure ? "INSECURE (--insecure)" : "secured (credentials in " + o.pki + ")")
               << ", output in " << out.string() << "\n";
 
     auto machine = std::make_unique<Child>("machine_site", machine_argv(0), out / "machine_site.log");
@@ -298,7 +319,12 @@ int main(int argc, char** argv) {
       throw std::runtime_error("the operator station did not run" + (last.empty() ? std::string(".") : ": " + last) +
                                " (log: " + (out / "operator_station.log").string() + ")");
     }
-    const telemill::demo::Summary s = telemill::demo::merge(in);
+    telemill::demo::Summary s = telemill::demo::merge(in);
+    {
+      nlohmann::json j = nlohmann::json::parse(s.json);
+      j["security"] = security_mode;
+      s.json = j.dump(2);
+    }
     std::cout << "\n" << s.human << std::flush;
     if (!o.summary.empty()) {
       std::ofstream f(o.summary);

@@ -22,3 +22,15 @@ telemill_add_gtest(test_link_dds
   TIMEOUT 120)
 target_compile_definitions(test_link_dds PRIVATE TELEMILL_LINK_PEER="$<TARGET_FILE:telemill_link_peer>")
 add_dependencies(test_link_dds telemill_link_peer)
+
+# DDS Security: credential checks, attacks on a secured machine_site, the wire.
+telemill_add_gtest(test_link_security
+  SOURCES test_link_security.cpp
+  LIBS telemill::link nlohmann_json::nlohmann_json
+  LABELS link
+  TIMEOUT 240)
+target_compile_definitions(test_link_security PRIVATE
+  TELEMILL_LINK_PEER="$<TARGET_FILE:telemill_link_peer>"
+  TELEMILL_MACHINE_SITE="$<TARGET_FILE:machine_site>"
+  TELEMILL_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
+add_dependencies(test_link_security telemill_link_peer machine_site)

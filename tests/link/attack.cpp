@@ -30,20 +30,29 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 
+// Counts only remote endpoints and samples: with side "all" the attacker's
+// own readers and writers of one topic match each other.
 struct Counter final : dds::DataWriterListener, dds::DataReaderListener {
+  bool remote(const dds::InstanceHandle_t& h) const {
+    for (std::size_t i = 0; i < 12; ++i) {  // the GUID prefix: the participant
+      if (own.value[i] != h.value[i]) return true;
+    }
+    return false;
+  }
   void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& s) override {
-    writer_matched.store(s.current_count);
+    if (s.current_count_change > 0 && remote(s.last_subscription_handle)) writer_matched.fetch_add(1);
   }
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
-    reader_matched.store(s.current_count);
+    if (s.current_count_change > 0 && remote(s.last_publication_handle)) reader_matched.fetch_add(1);
   }
   void on_data_available(dds::DataReader* r) override {
     dds::SampleInfo info;
     while (r->take_next_sample(buffer, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) read.fetch_add(1);
+      if (info.valid_data && remote(info.publication_handle)) read.fetch_add(1);
     }
   }
   void* buffer{nullptr};
+  dds::InstanceHandle_t own;
   std::atomic<int> writer_matched{0}, reader_matched{0};
   std::atomic<std::uint64_t> read{0};
 };
@@ -53,15 +62,16 @@ struct TopicSpec {
   const char* writer_profile;
   const char* reader_profile;
   std::size_t type;  // 0 setpoints, 1 status, 2 command, 3 ack, 4 heartbeat
+  bool station_writes;
 };
 
 constexpr std::array<TopicSpec, 6> kTopics{{
-    {"telemill/setpoints", "telemill_setpoint_writer", "telemill_setpoint_reader", 0},
-    {"telemill/status", "telemill_status_writer", "telemill_status_reader", 1},
-    {"telemill/commands", "telemill_command_writer", "telemill_command_reader", 2},
-    {"telemill/acks", "telemill_ack_writer", "telemill_ack_reader", 3},
-    {"telemill/heartbeat/station", "telemill_heartbeat_writer", "telemill_heartbeat_reader", 4},
-    {"telemill/heartbeat/machine", "telemill_heartbeat_writer", "telemill_heartbeat_reader", 4},
+    {"telemill/setpoints", "telemill_setpoint_writer", "telemill_setpoint_reader", 0, true},
+    {"telemill/status", "telemill_status_writer", "telemill_status_reader", 1, false},
+    {"telemill/commands", "telemill_command_writer", "telemill_command_reader", 2, true},
+    {"telemill/acks", "telemill_ack_writer", "telemill_ack_reader", 3, false},
+    {"telemill/heartbeat/station", "telemill_heartbeat_writer", "telemill_heartbeat_reader", 4, true},
+    {"telemill/heartbeat/machine", "telemill_heartbeat_writer", "telemill_heartbeat_reader", 4, false},
 }};
 
 }  // namespace
@@ -73,7 +83,7 @@ std::string to_string(const AttackReport& r) {
          " written=" + std::to_string(r.written) + " read=" + std::to_string(r.read);
 }
 
-AttackReport run_attack(const LinkOptions& o, double duration_s) {
+AttackReport run_attack(const LinkOptions& o, const std::string& side, double duration_s) {
   AttackReport rep;
   auto* factory = dds::DomainParticipantFactory::get_instance();
   factory->load_XML_profiles_file(default_qos_file());
@@ -123,13 +133,16 @@ AttackReport run_attack(const LinkOptions& o, double duration_s) {
     if (topic == nullptr) continue;
     ++rep.topics;
     counters[i].buffer = buffers[t.type];
+    counters[i].own = p->get_instance_handle();
+    const bool write = side == "all" || (side == "station") == t.station_writes;
+    const bool read = side == "all" || (side == "station") != t.station_writes;
     dds::DataWriterQos wq;
-    if (pub != nullptr && pub->get_datawriter_qos_from_profile(t.writer_profile, wq) == ReturnCode_t::RETCODE_OK) {
+    if (write && pub != nullptr && pub->get_datawriter_qos_from_profile(t.writer_profile, wq) == ReturnCode_t::RETCODE_OK) {
       writers[i] = pub->create_datawriter(topic, wq, &counters[i], dds::StatusMask::publication_matched());
       if (writers[i] != nullptr) ++rep.writers;
     }
     dds::DataReaderQos rq;
-    if (sub != nullptr && sub->get_datareader_qos_from_profile(t.reader_profile, rq) == ReturnCode_t::RETCODE_OK) {
+    if (read && sub != nullptr && sub->get_datareader_qos_from_profile(t.reader_profile, rq) == ReturnCode_t::RETCODE_OK) {
       dds::StatusMask m = dds::StatusMask::subscription_matched();
       m << dds::StatusMask::data_available();
       readers[i] = sub->create_datareader(topic, rq, &counters[i], m);

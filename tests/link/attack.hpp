@@ -17,13 +17,16 @@ namespace telemill::link::test {
 struct AttackReport {
   bool participant{false};
   int topics{0}, writers{0}, readers{0};
-  int writer_matches{0};  // remote readers matched, all writers together (at the end)
-  int reader_matches{0};  // remote writers matched, all readers together (at the end)
+  int writer_matches{0};  // remote readers ever matched, all writers together
+  int reader_matches{0};  // remote writers ever matched, all readers together
   std::uint64_t written{0}, read{0};
 };
 
+// Which side it poses as: "station" writes setpoints, commands and the
+// station heartbeat and reads status, acks and the machine heartbeat;
+// "machine" the reverse; "all" both.
 // `o.security` empty: no credentials at all. Runs for `duration_s`.
-AttackReport run_attack(const LinkOptions& o, double duration_s);
+AttackReport run_attack(const LinkOptions& o, const std::string& side, double duration_s);
 std::string to_string(const AttackReport& r);
 
 }  // namespace telemill::link::test

@@ -168,7 +168,7 @@ int main(int argc, char** argv) {
   LinkFlags flags;
   std::uint64_t count = 1000, session = 1;
   double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0, y_mm = 0.0;
-  std::string forged_permissions_ca, forged_governance, forged_permissions;
+  std::string forged_permissions_ca, forged_governance, forged_permissions, side = "all";
   app.add_option("--role", role, "machine | station | attack")->required();
   add_link_flags(app, flags);
   app.add_option("--count", count);
@@ -177,6 +177,7 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s);
   app.add_option("--linger", linger_s);
   app.add_option("--y-mm", y_mm, "station: the y coordinate of every setpoint");
+  app.add_option("--attack-side", side, "attack: pose as station, machine or all");
   app.add_option("--permissions-ca", forged_permissions_ca, "attack: this permissions CA instead of the directory's");
   app.add_option("--governance", forged_governance, "attack: this signed governance instead of the directory's");
   app.add_option("--permissions", forged_permissions, "attack: these signed permissions instead of the identity's");
@@ -196,7 +197,7 @@ int main(int argc, char** argv) {
       o.security.permissions = forged_permissions;
       std::printf("READY\n");
       std::fflush(stdout);
-      std::printf("%s\n", test::to_string(test::run_attack(o, duration_s > 0 ? duration_s : 5.0)).c_str());
+      std::printf("%s\n", test::to_string(test::run_attack(o, side, duration_s > 0 ? duration_s : 5.0)).c_str());
       return 0;
     }
     std::fprintf(stderr, "unknown role '%s'\n", role.c_str());
