@@ -77,8 +77,11 @@ TEST(LinkMatrix, MachineFollowsExactlyAndTheFeelIsUnchangedOnEveryLink) {
   // clean, that precondition failed, not the system: the case runs once more
   // (the first attempt's figures are printed).
   int salt = 0;
+  // The link's timing is the point here, measured as in docs/performance.md
+  // (unsecured); SecuredDemo runs the default, secured demo.
   auto run_case = [&salt](const std::string& name, std::vector<std::string> args) {
     args.insert(args.begin(), {"--duration", kDuration, "--domain", std::to_string(fresh_domain(salt++))});
+    args.push_back("--insecure");
     DemoRun r = run_demo(name, args);
     if (r.summary.is_object() && !r.summary.value("ok", false) &&
         r.summary["machine"]["servo"]["max_late_us"].get<double>() > 5'000.0) {
@@ -101,6 +104,19 @@ TEST(LinkMatrix, MachineFollowsExactlyAndTheFeelIsUnchangedOnEveryLink) {
     expect_clean(r);
     if (base.summary.is_object() && r.summary.is_object()) expect_same_feel(r, base);
   }
+}
+
+// The demo as it starts by default: secured (its own PKI, both children
+// given an identity), end to end, with the same summary checks.
+TEST(SecuredDemo, DefaultRunIsSecuredAndMeetsTheSummaryChecks) {
+  const DemoRun r = run_demo("secured", {"--duration", "15s", "--delay", "100ms", "--domain",
+                                         std::to_string(fresh_domain(400))});
+  expect_clean(r);
+  ASSERT_TRUE(r.summary.is_object()) << explain(r);
+  EXPECT_EQ(r.summary["security"], "secured") << explain(r);
+  EXPECT_NE(tail_of(r.out_dir / "machine_site.log", 100000).find("link: secured"), std::string::npos) << explain(r);
+  // The station's log lines pass through to the launcher's output.
+  EXPECT_NE(tail_of(r.out_dir.string() + ".stdout", 100000).find("link: secured"), std::string::npos) << explain(r);
 }
 
 // The demo on a mesh part, from a scene file and from a bare STL: the
