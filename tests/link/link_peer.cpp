@@ -121,6 +121,7 @@ int run_machine(const LinkOptions& o, double duration_s) {
 int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::uint64_t session, double linger_s,
                 double y_mm) {
   StationPrint inbox;
+  const auto t0 = std::chrono::steady_clock::now();
   StationLink link(o, inbox);
   std::printf("READY\n");
   std::fflush(stdout);
@@ -128,6 +129,10 @@ int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::
     std::fprintf(stderr, "station peer: no machine site within 20 s\n");
     return 3;
   }
+  // Participant start to the machine's heartbeat alive and both writers matched.
+  std::printf("DISCOVERY_MS %.1f\n",
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  std::fflush(stdout);
   // Discovery of the remaining endpoints settles shortly after the first match.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz));
