@@ -36,8 +36,8 @@ inline DemoRun run_demo(const std::string& name, const std::vector<std::string>&
   // The demo is secured by default; its credentials are made once per test
   // process, outside the source tree.
   const auto pki = std::filesystem::temp_directory_path() / ("telemill-it-pki-" + std::to_string(::getpid()));
-  std::string cmd = (bin_dir() / "telemill-demo").string() + " --quiet --out " + r.out_dir.string() + " --pki " +
-                    pki.string();
+  std::string cmd =
+      (bin_dir() / "telemill-demo").string() + " --quiet --out " + r.out_dir.string() + " --pki " + pki.string();
   for (const auto& a : args) cmd += " '" + a + "'";
   cmd += " > " + (r.out_dir.string() + ".stdout") + " 2>&1";
   const int rc = std::system(cmd.c_str());

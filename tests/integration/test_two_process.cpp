@@ -109,8 +109,8 @@ TEST(LinkMatrix, MachineFollowsExactlyAndTheFeelIsUnchangedOnEveryLink) {
 // The demo as it starts by default: secured (its own PKI, both children
 // given an identity), end to end, with the same summary checks.
 TEST(SecuredDemo, DefaultRunIsSecuredAndMeetsTheSummaryChecks) {
-  const DemoRun r = run_demo("secured", {"--duration", "15s", "--delay", "100ms", "--domain",
-                                         std::to_string(fresh_domain(400))});
+  const DemoRun r =
+      run_demo("secured", {"--duration", "15s", "--delay", "100ms", "--domain", std::to_string(fresh_domain(400))});
   expect_clean(r);
   ASSERT_TRUE(r.summary.is_object()) << explain(r);
   EXPECT_EQ(r.summary["security"], "secured") << explain(r);

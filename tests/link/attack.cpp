@@ -1,5 +1,10 @@
 #include "attack.hpp"
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -11,11 +16,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-
-#include <array>
-#include <atomic>
-#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -99,7 +99,8 @@ AttackReport run_attack(const LinkOptions& o, const std::string& side, double du
       pq.properties().properties().emplace_back(k, v);
     }
   }
-  dds::DomainParticipant* p = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pq, nullptr, dds::StatusMask::none());
+  dds::DomainParticipant* p =
+      factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pq, nullptr, dds::StatusMask::none());
   if (p == nullptr) return rep;
   rep.participant = true;
 
@@ -137,12 +138,14 @@ AttackReport run_attack(const LinkOptions& o, const std::string& side, double du
     const bool write = side == "all" || (side == "station") == t.station_writes;
     const bool read = side == "all" || (side == "station") != t.station_writes;
     dds::DataWriterQos wq;
-    if (write && pub != nullptr && pub->get_datawriter_qos_from_profile(t.writer_profile, wq) == ReturnCode_t::RETCODE_OK) {
+    if (write && pub != nullptr &&
+        pub->get_datawriter_qos_from_profile(t.writer_profile, wq) == ReturnCode_t::RETCODE_OK) {
       writers[i] = pub->create_datawriter(topic, wq, &counters[i], dds::StatusMask::publication_matched());
       if (writers[i] != nullptr) ++rep.writers;
     }
     dds::DataReaderQos rq;
-    if (read && sub != nullptr && sub->get_datareader_qos_from_profile(t.reader_profile, rq) == ReturnCode_t::RETCODE_OK) {
+    if (read && sub != nullptr &&
+        sub->get_datareader_qos_from_profile(t.reader_profile, rq) == ReturnCode_t::RETCODE_OK) {
       dds::StatusMask m = dds::StatusMask::subscription_matched();
       m << dds::StatusMask::data_available();
       readers[i] = sub->create_datareader(topic, rq, &counters[i], m);

@@ -7,6 +7,7 @@
 // none moves it, changes its state, fakes its peer, or reads its data; and a
 // loopback capture of a secured run shows no setpoint coordinate in clear
 // while the same capture of an insecure run does.
+// The same attack on an --insecure machine site succeeds (the control).
 // Domains 125-135 (the other link tests use 110-124).
 
 #include <gtest/gtest.h>
@@ -23,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "telemill/link/link_options.hpp"
 #include "telemill/link/security.hpp"
 #include "test_support.hpp"
 
@@ -87,6 +89,47 @@ class Pki : public ::testing::Test {
   }
 };
 
+// ------------------------------------------------------------ the options
+
+TEST(LinkSecurityOptions, TheChoiceIsExplicitAndOneOnly) {
+  LinkOptions o;
+  EXPECT_FALSE(o.secured()) << "the library default is unsecured (tests build LinkOptions by hand)";
+  try {
+    require_security_choice(o);
+    ADD_FAILURE() << "neither --security nor --insecure was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("deploy/telemill pki"), std::string::npos) << e.what();
+  }
+  o.insecure = true;
+  EXPECT_NO_THROW(require_security_choice(o));
+  o.security.dir = "creds";
+  o.security.identity = "st";
+  EXPECT_THROW(o.validate(), std::invalid_argument) << "--insecure together with --security";
+  o.insecure = false;
+  EXPECT_NO_THROW(o.validate());
+  EXPECT_NO_THROW(require_security_choice(o));
+  LinkOptions no_identity;
+  no_identity.security.dir = "creds";
+  EXPECT_THROW(no_identity.validate(), std::invalid_argument);
+}
+
+TEST(LinkSecurityOptions, PropertiesSwitchOnAllThreePlugins) {
+  SecurityFiles f{"/a/ca.pem", "/a/c.pem", "/a/k.pem", "/a/crl.pem", "/a/pca.pem", "/a/g.smime", "/a/p.smime"};
+  const auto props = security_properties(f);
+  auto value = [&](const std::string& key) {
+    for (const auto& [k, v] : props) {
+      if (k == key) return v;
+    }
+    return std::string("(none)");
+  };
+  EXPECT_EQ(value("dds.sec.auth.plugin"), "builtin.PKI-DH");
+  EXPECT_EQ(value("dds.sec.access.plugin"), "builtin.Access-Permissions");
+  EXPECT_EQ(value("dds.sec.crypto.plugin"), "builtin.AES-GCM-GMAC");
+  EXPECT_EQ(value("dds.sec.auth.builtin.PKI-DH.identity_crl"), "file:///a/crl.pem");
+  EXPECT_EQ(value("dds.sec.access.builtin.Access-Permissions.governance"), "file:///a/g.smime");
+  EXPECT_EQ(props.size(), 10u);
+}
+
 // ------------------------------------------------------------ the checks
 
 TEST_F(Pki, ValidCredentialsPassTheChecks) {
@@ -145,7 +188,8 @@ TEST_F(Pki, BinariesRefuseALinkWithoutSecurityOrInsecure) {
   ASSERT_TRUE(peer.started());
   EXPECT_EQ(peer.wait_exit(10s), 2);
   const std::string log = (scratch() / "machine_site.log").string();
-  const std::string cmd = std::string(TELEMILL_MACHINE_SITE) + " --link dds --domain 125 --duration 1 > " + log + " 2>&1";
+  const std::string cmd =
+      std::string(TELEMILL_MACHINE_SITE) + " --link dds --domain 125 --duration 1 > " + log + " 2>&1";
   const int rc = std::system(cmd.c_str());
   EXPECT_NE(WEXITSTATUS(rc), 0);
   const std::string text = read_all(log);
@@ -165,7 +209,6 @@ struct Attack {
   bool may_read;  // an observer is granted the status and heartbeats
 };
 
-
 class Attacked : public Pki, public ::testing::WithParamInterface<int> {};
 
 std::vector<Attack> attacks(const std::string& d, const std::string& r) {
@@ -183,14 +226,23 @@ std::vector<Attack> attacks(const std::string& d, const std::string& r) {
   };
 }
 
-TEST_P(Attacked, MachineSiteNeitherMovesNorChangesStateAndTheStreamGoesOn) {
-  const Attack a = attacks(dir(), rogue())[static_cast<std::size_t>(GetParam())];
-  SCOPED_TRACE(a.name);
-  const std::string domain = std::to_string(126 + GetParam());
-  const fs::path summary = scratch() / (std::string(a.name) + "_machine.json");
-  Child machine({TELEMILL_MACHINE_SITE, "--link", "dds", "--domain", domain, "--machine-id", "1", "--security", dir(),
-                 "--identity", "mach-m1", "--summary", summary.string(), "--log-level", "info"});
-  ASSERT_TRUE(machine.started());
+// One machine_site and one station (each given `machine_creds` /
+// `station_creds`), and the attacker started once the station streams.
+struct Scenario {
+  std::string report, done;  // the attacker's "ATTACK ..." and the station's "STATION ..." lines
+  nlohmann::json machine;    // the machine site's summary
+};
+
+Scenario run_scenario(const std::string& name, int domain_id, const std::vector<std::string>& machine_creds,
+                      const std::vector<std::string>& station_creds, const Attack& a) {
+  Scenario sc;
+  const std::string domain = std::to_string(domain_id);
+  const fs::path summary = scratch() / (name + "_machine.json");
+  std::vector<std::string> margs{TELEMILL_MACHINE_SITE, "--link", "dds",       "--domain",      domain,
+                                 "--machine-id",        "1",      "--summary", summary.string()};
+  margs.insert(margs.end(), machine_creds.begin(), machine_creds.end());
+  Child machine(margs);
+  if (!machine.started()) return sc;
   // Its log is drained all along, so a full pipe can never stall it.
   std::atomic<bool> drain{true};
   std::thread drainer([&] {
@@ -204,33 +256,42 @@ TEST_P(Attacked, MachineSiteNeitherMovesNorChangesStateAndTheStreamGoesOn) {
       if (t.joinable()) t.join();
     }
   } join{drain, drainer};
-  Child station({TELEMILL_LINK_PEER, "--role", "station", "--domain", domain, "--security", dir(), "--identity",
-                 "st-m1", "--count", "6000", "--rate", "1000", "--session", "1", "--linger", "1"});
-  ASSERT_FALSE(station.wait_line("PEER_ALIVE 1", 30s).empty()) << "the secured station never met the machine site";
-
-  std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", "attack",      "--domain",  domain,
-                                "--machine-id",     "1",      "--duration", "5",         "--attack-side",
-                                a.side};
+  std::vector<std::string> sargs{TELEMILL_LINK_PEER, "--role", "station",   "--domain", domain,     "--count", "6000",
+                                 "--rate",           "1000",   "--session", "1",        "--linger", "1"};
+  sargs.insert(sargs.end(), station_creds.begin(), station_creds.end());
+  Child station(sargs);
+  if (station.wait_line("PEER_ALIVE 1", 30s).empty()) return sc;
+  std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", "attack",        "--domain", domain, "--machine-id", "1",
+                                "--duration",       "5",      "--attack-side", a.side};
   args.insert(args.end(), a.credentials.begin(), a.credentials.end());
   Child attacker(args);
-  const std::string report = attacker.wait_line("ATTACK", 40s);
-  ASSERT_FALSE(report.empty()) << "the attacker reported nothing";
-  std::printf("[ measured ] %s: %s\n", a.name, report.c_str());
-  const std::string done = station.wait_line("STATION", 40s);
-  ASSERT_FALSE(done.empty()) << "the legitimate station did not finish";
-  std::printf("[ measured ] %s\n", done.c_str());
+  sc.report = attacker.wait_line("ATTACK", 40s);
+  sc.done = station.wait_line("STATION", 40s);
   drain.store(false);
   drainer.join();
   machine.kill_now(SIGTERM);
+  sc.machine = nlohmann::json::parse(read_all(summary), nullptr, false);
+  std::printf("[ measured ] %s: %s\n[ measured ] %s\n", name.c_str(), sc.report.c_str(), sc.done.c_str());
+  return sc;
+}
+
+TEST_P(Attacked, MachineSiteNeitherMovesNorChangesStateAndTheStreamGoesOn) {
+  const Attack a = attacks(dir(), rogue())[static_cast<std::size_t>(GetParam())];
+  SCOPED_TRACE(a.name);
+  const Scenario sc = run_scenario(a.name, 126 + GetParam(), {"--security", dir(), "--identity", "mach-m1"},
+                                   {"--security", dir(), "--identity", "st-m1"}, a);
+  ASSERT_FALSE(sc.report.empty()) << "the attacker reported nothing (or the secured station never met the machine)";
+  ASSERT_FALSE(sc.done.empty()) << "the legitimate station did not finish";
 
   // What the attacker got.
   int writer_matches = -1, reader_matches = -1;
   unsigned long long read = 1, written = 0;
-  ASSERT_EQ(std::sscanf(report.c_str(), "ATTACK participant=%*d topics=%*d writers=%*d readers=%*d writer_matches=%d "
-                                        "reader_matches=%d written=%llu read=%llu",
+  ASSERT_EQ(std::sscanf(sc.report.c_str(),
+                        "ATTACK participant=%*d topics=%*d writers=%*d readers=%*d writer_matches=%d "
+                        "reader_matches=%d written=%llu read=%llu",
                         &writer_matches, &reader_matches, &written, &read),
             4)
-      << report;
+      << sc.report;
   EXPECT_EQ(writer_matches, 0) << "a secured endpoint accepted the attacker's writer";
   if (a.may_read) {
     EXPECT_GT(read, 0u) << "the observer's grant to read the status did not work";
@@ -241,15 +302,15 @@ TEST_P(Attacked, MachineSiteNeitherMovesNorChangesStateAndTheStreamGoesOn) {
 
   // The live secured stream went on: every setpoint and the command reached the machine.
   unsigned long long sent = 0, acks = 0, machine_received = 0;
-  ASSERT_EQ(std::sscanf(done.c_str(), "STATION sent=%llu acks=%llu machine_received=%llu", &sent, &acks,
+  ASSERT_EQ(std::sscanf(sc.done.c_str(), "STATION sent=%llu acks=%llu machine_received=%llu", &sent, &acks,
                         &machine_received),
             3);
   EXPECT_EQ(sent, 6000u);
   EXPECT_EQ(acks, 1u) << "the station's own command was not acknowledged";
 
   // The machine: never enabled, so never moved; nothing of the attacker's arrived.
-  const nlohmann::json m = nlohmann::json::parse(read_all(summary), nullptr, false);
-  ASSERT_TRUE(m.is_object()) << "no machine summary at " << summary;
+  const nlohmann::json& m = sc.machine;
+  ASSERT_TRUE(m.is_object()) << "no machine summary";
   EXPECT_EQ(m["state"], "DISABLED") << m.dump(2);
   EXPECT_EQ(m["counters"]["steps_commanded"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(m["counters"]["executed"].get<std::uint64_t>(), 0u);
@@ -260,6 +321,21 @@ TEST_P(Attacked, MachineSiteNeitherMovesNorChangesStateAndTheStreamGoesOn) {
   EXPECT_EQ(l["peer_restarts"].get<std::uint64_t>(), 0u) << "a forged station heartbeat was taken for the station";
   EXPECT_EQ(l["samples_invalid"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(l["samples_wrong_machine"].get<std::uint64_t>(), 0u);
+}
+
+// The same attack on an --insecure machine site succeeds, so the checks
+// above can fail: the attacker's commands enable it, its heartbeats pass for
+// the station's, its setpoints mix into the stream.
+TEST_F(Pki, TheSameAttackOnAnInsecureMachineSiteSucceeds) {
+  const Attack a{"no_identity", {"--insecure"}, "all", false};
+  const Scenario sc = run_scenario("insecure_control", 133, {"--insecure"}, {"--insecure"}, a);
+  ASSERT_FALSE(sc.report.empty());
+  ASSERT_TRUE(sc.machine.is_object());
+  const auto& l = sc.machine["link"];
+  EXPECT_NE(sc.machine["state"], "DISABLED") << "the attacker's enable did not arrive";
+  EXPECT_GT(l["commands_received"].get<std::uint64_t>(), 1u);
+  EXPECT_GT(l["peer_restarts"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(l["setpoints_delivered"].get<std::uint64_t>() + l["missing"].get<std::uint64_t>(), 6000u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Security, Attacked, ::testing::Range(0, 6), [](const ::testing::TestParamInfo<int>& i) {
@@ -292,8 +368,8 @@ Capture capture_run(int domain, const std::vector<std::string>& credentials_m,
   }
   const fs::path file = scratch() / ("capture-" + std::to_string(domain) + ".pcap");
   const int lo = 7400 + 250 * domain;
-  Child dump({tcpdump.string(), "-i", "lo", "-U", "-w", file.string(), "udp portrange " + std::to_string(lo) + "-" +
-                                                                          std::to_string(lo + 249)});
+  Child dump({tcpdump.string(), "-i", "lo", "-U", "-w", file.string(),
+              "udp portrange " + std::to_string(lo) + "-" + std::to_string(lo + 249)});
   std::this_thread::sleep_for(1500ms);
   if (!fs::exists(file)) {
     c.why = "tcpdump cannot capture on lo here (no CAP_NET_RAW?)";
@@ -303,9 +379,8 @@ Capture capture_run(int domain, const std::vector<std::string>& credentials_m,
   std::vector<std::string> ma{TELEMILL_LINK_PEER, "--role", "machine", "--domain", d, "--duration", "20"};
   ma.insert(ma.end(), credentials_m.begin(), credentials_m.end());
   Child machine(ma);
-  std::vector<std::string> sa{TELEMILL_LINK_PEER, "--role", "station", "--domain", d,
-                              "--count",          "1000",   "--rate",  "500",     "--y-mm",
-                              std::to_string(y_mm)};
+  std::vector<std::string> sa{TELEMILL_LINK_PEER, "--role", "station", "--domain",          d, "--count", "1000",
+                              "--rate",           "500",    "--y-mm",  std::to_string(y_mm)};
   sa.insert(sa.end(), credentials_s.begin(), credentials_s.end());
   Child station(sa);
   if (station.wait_exit(60s) != 0) {
@@ -329,8 +404,8 @@ std::string le_bytes(double v) {
 
 TEST_F(Pki, CaptureShowsNoSetpointCoordinateInClearWhenSecured) {
   const double y_mm = 87.654321;  // every setpoint carries it
-  const Capture secured =
-      capture_run(134, {"--security", dir(), "--identity", "mach-m1"}, {"--security", dir(), "--identity", "st-m1"}, y_mm);
+  const Capture secured = capture_run(134, {"--security", dir(), "--identity", "mach-m1"},
+                                      {"--security", dir(), "--identity", "st-m1"}, y_mm);
   if (!secured.ok && secured.why.find("tcpdump") != std::string::npos) GTEST_SKIP() << secured.why;
   ASSERT_TRUE(secured.ok) << secured.why;
   const Capture insecure = capture_run(135, {"--insecure"}, {"--insecure"}, y_mm);

@@ -110,8 +110,8 @@ std::string verified_content(const std::string& file, const std::string& ca_file
   if (PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
     const unsigned long e = ERR_peek_last_error();
     const std::string why = e != 0 ? ERR_reason_error_string(e) : "unknown";
-    fail(file, std::string("bad signature: the ") + what + " is not signed by the permissions CA " + ca_file +
-                   " (" + why + ")");
+    fail(file, std::string("bad signature: the ") + what + " is not signed by the permissions CA " + ca_file + " (" +
+                   why + ")");
   }
   char* data = nullptr;
   const long n = BIO_get_mem_data(out.get(), &data);
@@ -244,8 +244,8 @@ void check_security_files(const SecurityFiles& f, int domain_id, std::uint32_t m
     if (X509_verify_cert(ctx.get()) != 1) {
       const int e = X509_STORE_CTX_get_error(ctx.get());
       if (e == X509_V_ERR_CERT_REVOKED) fail(f.certificate, "this identity is revoked (listed in " + f.crl + ")");
-      fail(f.certificate, std::string("not accepted by the identity CA ") + f.identity_ca + ": " +
-                              X509_verify_cert_error_string(e));
+      fail(f.certificate,
+           std::string("not accepted by the identity CA ") + f.identity_ca + ": " + X509_verify_cert_error_string(e));
     }
   }
   {
@@ -325,9 +325,9 @@ std::vector<std::pair<std::string, std::string>> security_properties(const Secur
 }
 
 std::string secured_creation_hint(const SecurityFiles& f) {
-  return "the security plugins refused the credentials of " + f.certificate +
-         "; likely reasons: a bad signature on " + f.governance + " or " + f.permissions +
-         " (not S/MIME -text signed by " + f.permissions_ca + "), a subject mismatch between the certificate and " +
+  return "the security plugins refused the credentials of " + f.certificate + "; likely reasons: a bad signature on " +
+         f.governance + " or " + f.permissions + " (not S/MIME -text signed by " + f.permissions_ca +
+         "), a subject mismatch between the certificate and " +
          "the permissions, an expired certificate or grant, a governance or permissions document Fast DDS cannot " +
          "parse, or a missing grant for this domain or partition (remake it: deploy/telemill pki add)";
 }
