@@ -10,7 +10,7 @@
 // participant's start to the machine's heartbeat alive with both writers
 // matched.
 //
-//   bench_link_latency [--seconds S] [--delay D] [--discovery-runs K]
+//   bench_link_latency [--seconds S] [--delay D] [--discovery-runs K] [--pki DIR]
 //                      [--cases udp,udp+sec,shm,shm+sec,udp+delay,discovery]
 // Unknown arguments (e.g. Google Benchmark flags from `telemill bench`) are ignored.
 
@@ -69,9 +69,12 @@ double pct(const std::vector<double>& v, double p) {
 }
 
 // ---- security ----
-// A PKI for the secured cases, made once: deploy/pki init + two identities.
+// A PKI for the secured cases, made once: deploy/pki init + two identities
+// (or --pki DIR: one that holds bench-machine and bench-station, e.g. with
+// another governance).
+std::string g_pki_dir;
 std::string bench_pki() {
-  static std::string dir;
+  std::string& dir = g_pki_dir;
   if (!dir.empty()) return dir;
   const std::string d = "/tmp/telemill-bench-pki-" + std::to_string(getpid());
   const std::string pki = std::string(TELEMILL_DEPLOY_DIR) + "/pki";
@@ -213,6 +216,8 @@ int main(int argc, char** argv) {
         delay = parse_duration(argv[++i], "--delay");
       else if (a == "--cases" && i + 1 < argc)
         cases = argv[++i];
+      else if (a == "--pki" && i + 1 < argc)
+        g_pki_dir = argv[++i];
       else if (a == "--discovery-runs" && i + 1 < argc)
         discovery_runs = static_cast<int>(parse_number(argv[++i], "--discovery-runs", 1.0, 1000.0));
     }
