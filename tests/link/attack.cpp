@@ -83,7 +83,7 @@ std::string to_string(const AttackReport& r) {
          " written=" + std::to_string(r.written) + " read=" + std::to_string(r.read);
 }
 
-AttackReport run_attack(const LinkOptions& o, const std::string& side, double duration_s) {
+AttackReport run_attack(const LinkOptions& o, const std::string& side, bool skip_crl, double duration_s) {
   AttackReport rep;
   auto* factory = dds::DomainParticipantFactory::get_instance();
   factory->load_XML_profiles_file(default_qos_file());
@@ -95,7 +95,9 @@ AttackReport run_attack(const LinkOptions& o, const std::string& side, double du
   pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
   // Credentials go straight to the plugins: an attacker runs no checks of ours.
   if (o.security.requested()) {
-    for (const auto& [k, v] : security_properties(resolve_security_files(o.security))) {
+    SecurityFiles files = resolve_security_files(o.security);
+    if (skip_crl) files.crl.clear();
+    for (const auto& [k, v] : security_properties(files)) {
       pq.properties().properties().emplace_back(k, v);
     }
   }

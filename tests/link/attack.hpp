@@ -25,8 +25,9 @@ struct AttackReport {
 // Which side it poses as: "station" writes setpoints, commands and the
 // station heartbeat and reads status, acks and the machine heartbeat;
 // "machine" the reverse; "all" both.
-// `o.security` empty: no credentials at all. Runs for `duration_s`.
-AttackReport run_attack(const LinkOptions& o, const std::string& side, double duration_s);
+// `o.security` empty: no credentials at all. `skip_crl`: do not load the
+// revocation list (a revoked attacker would not). Runs for `duration_s`.
+AttackReport run_attack(const LinkOptions& o, const std::string& side, bool skip_crl, double duration_s);
 std::string to_string(const AttackReport& r);
 
 }  // namespace telemill::link::test

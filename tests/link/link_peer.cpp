@@ -183,6 +183,8 @@ int main(int argc, char** argv) {
   app.add_option("--linger", linger_s);
   app.add_option("--y-mm", y_mm, "station: the y coordinate of every setpoint");
   app.add_option("--attack-side", side, "attack: pose as station, machine or all");
+  bool skip_crl = false;
+  app.add_flag("--no-crl", skip_crl, "attack: do not load the revocation list");
   app.add_option("--permissions-ca", forged_permissions_ca, "attack: this permissions CA instead of the directory's");
   app.add_option("--governance", forged_governance, "attack: this signed governance instead of the directory's");
   app.add_option("--permissions", forged_permissions, "attack: these signed permissions instead of the identity's");
@@ -202,7 +204,8 @@ int main(int argc, char** argv) {
       o.security.permissions = forged_permissions;
       std::printf("READY\n");
       std::fflush(stdout);
-      std::printf("%s\n", test::to_string(test::run_attack(o, side, duration_s > 0 ? duration_s : 5.0)).c_str());
+      std::printf("%s\n",
+                  test::to_string(test::run_attack(o, side, skip_crl, duration_s > 0 ? duration_s : 5.0)).c_str());
       return 0;
     }
     std::fprintf(stderr, "unknown role '%s'\n", role.c_str());

@@ -3,7 +3,8 @@
 // station stream, is attacked by participants holding no identity, a valid
 // identity without permission for it, a station identity granted another
 // machine, its own machine identity posing as a station, an observer trying
-// to write, and forged permissions signed by a CA of the attacker's own;
+// to write, forged permissions signed by a CA of the attacker's own, and a
+// revoked station identity;
 // none moves it, changes its state, fakes its peer, or reads its data; and a
 // loopback capture of a secured run shows no setpoint coordinate in clear
 // while the same capture of an insecure run does.
@@ -66,6 +67,8 @@ class Pki : public ::testing::Test {
     ASSERT_EQ(pki("add " + d + " --role station --name st-m2 --machines 2"), 0);
     ASSERT_EQ(pki("add " + d + " --role observer --name obs-m1 --machines 1"), 0);
     ASSERT_EQ(pki("add " + d + " --role station --name nobody --machines 3"), 0);
+    ASSERT_EQ(pki("add " + d + " --role station --name revoked --machines 1"), 0);
+    ASSERT_EQ(pki("revoke " + d + " revoked"), 0);
     ASSERT_EQ(pki("init " + r), 0);
     // Station rights for the observer's subject, signed by the rogue CA.
     ASSERT_EQ(pki("add " + r + " --role station --name obs-m1 --machines 1"), 0);
@@ -223,6 +226,8 @@ std::vector<Attack> attacks(const std::string& d, const std::string& r) {
         r + "/governance.smime", "--permissions", r + "/identities/obs-m1/permissions.smime"},
        "all",
        false},
+      // Revoked, with a full station grant; it skips the CRL itself, the machine does not.
+      {"revoked_station", {"--security", d, "--identity", "revoked", "--no-crl"}, "all", false},
   };
 }
 
@@ -338,7 +343,7 @@ TEST_F(Pki, TheSameAttackOnAnInsecureMachineSiteSucceeds) {
   EXPECT_GT(l["setpoints_delivered"].get<std::uint64_t>() + l["missing"].get<std::uint64_t>(), 6000u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Security, Attacked, ::testing::Range(0, 6), [](const ::testing::TestParamInfo<int>& i) {
+INSTANTIATE_TEST_SUITE_P(Security, Attacked, ::testing::Range(0, 7), [](const ::testing::TestParamInfo<int>& i) {
   return std::string(attacks("", "")[static_cast<std::size_t>(i.param)].name);
 });
 
