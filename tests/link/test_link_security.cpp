@@ -27,6 +27,7 @@
 
 #include "telemill/link/link_options.hpp"
 #include "telemill/link/security.hpp"
+#include "telemill/link/station_link.hpp"
 #include "test_support.hpp"
 
 using namespace telemill::link;
@@ -201,6 +202,28 @@ TEST_F(Pki, BinariesRefuseALinkWithoutSecurityOrInsecure) {
   Child bad({TELEMILL_LINK_PEER, "--role", "machine", "--domain", "125", "--duration", "1", "--security", dir(),
              "--identity", "st-m2", "--machine-id", "1"});
   EXPECT_EQ(bad.wait_exit(10s), 2);
+}
+
+struct QuietStation final : telemill::StationInbox {
+  void on_status(const telemill::MachineStatus&, telemill::MonoTime) noexcept override {}
+  void on_ack(const telemill::CommandAck&, telemill::MonoTime) noexcept override {}
+  void on_peer_alive(bool, telemill::MonoTime) noexcept override {}
+};
+
+TEST_F(Pki, AnIdentityOfTheWrongRoleIsNamed) {
+  LinkOptions o;
+  o.domain_id = 125;
+  o.security.dir = dir();
+  o.security.identity = "mach-m1";  // a machine's identity for a station endpoint
+  QuietStation inbox;
+  try {
+    StationLink link(o, inbox);
+    ADD_FAILURE() << "a station endpoint was built on a machine identity";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("grant no right to publish telemill/setpoints in telemill/m1"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // ------------------------------------------------------------ the attacks

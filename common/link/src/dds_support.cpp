@@ -180,12 +180,19 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
 // ---- security ----
 bool DomainSession::apply_security(const LinkOptions& o, dds::DomainParticipantQos& pqos) {
   if (!o.secured()) return false;
+  partition_ = partition_name(o.machine_id);
   security_files_ = resolve_security_files(o.security);
   check_security_files(security_files_, o.domain_id, o.machine_id);
   for (const auto& [key, value] : security_properties(security_files_)) {
     pqos.properties().properties().emplace_back(key, value);
   }
   return true;
+}
+
+std::string DomainSession::permission_hint(const char* action, const std::string& topic) const {
+  if (security_files_.permissions.empty()) return {};
+  return std::string(", or the permissions ") + security_files_.permissions + " grant no right to " + action + " " +
+         topic + " in " + partition_ + ": is this identity of the right role (pki list)?";
 }
 
 DomainSession::~DomainSession() {
@@ -202,7 +209,7 @@ void DomainSession::fail(const std::string& what) const {
 
 TopicPtr DomainSession::make_topic(const char* topic_name, const char* type_name) {
   dds::Topic* topic = participant_->create_topic(topic_name, type_name, dds::TOPIC_QOS_DEFAULT);
-  if (topic == nullptr) fail(std::string("cannot create topic ") + topic_name);
+  if (topic == nullptr) fail(std::string("cannot create topic ") + topic_name + permission_hint("use", topic_name));
   return TopicPtr(topic, TopicDeleter{participant_.get()});
 }
 
@@ -213,7 +220,10 @@ WriterPtr DomainSession::make_writer(dds::Topic* topic, const char* profile, dds
     fail(std::string("no data_writer profile '") + profile + "'");
   }
   dds::DataWriter* w = publisher_->create_datawriter(topic, q, listener, mask);
-  if (w == nullptr) fail(std::string("cannot create the writer of profile '") + profile + "' (inconsistent QoS?)");
+  if (w == nullptr) {
+    fail(std::string("cannot create the writer of profile '") + profile + "' (inconsistent QoS?" +
+         permission_hint("publish", topic->get_name()) + ")");
+  }
   return WriterPtr(w, WriterDeleter{publisher_.get()});
 }
 
@@ -224,7 +234,10 @@ ReaderPtr DomainSession::make_reader(dds::Topic* topic, const char* profile, dds
     fail(std::string("no data_reader profile '") + profile + "'");
   }
   dds::DataReader* r = subscriber_->create_datareader(topic, q, listener, mask);
-  if (r == nullptr) fail(std::string("cannot create the reader of profile '") + profile + "' (inconsistent QoS?)");
+  if (r == nullptr) {
+    fail(std::string("cannot create the reader of profile '") + profile + "' (inconsistent QoS?" +
+         permission_hint("subscribe", topic->get_name()) + ")");
+  }
   return ReaderPtr(r, ReaderDeleter{subscriber_.get()});
 }
 

@@ -160,7 +160,10 @@ class DomainSession {
   // Checks the credentials (naming any problem) and sets the plugin
   // properties; false when the link runs unsecured.
   bool apply_security(const LinkOptions& o, dds::DomainParticipantQos& pqos);
+  // What to add to an entity-creation error when the link is secured.
+  std::string permission_hint(const char* action, const std::string& topic) const;
   SecurityFiles security_files_;
+  std::string partition_;
   std::shared_ptr<LinkImpairment> impairment_;
   std::unique_ptr<ParticipantLog> participant_log_;
   // Declared after what they use, so they are destroyed first.
