@@ -9,6 +9,7 @@
 #include <openssl/x509_vfy.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <memory>
@@ -160,8 +161,9 @@ bool domain_allowed(std::string_view block, int domain) {
     }
     for (auto r : elements(d, "id_range")) {
       const auto lo = elements(r, "min"), hi = elements(r, "max");
-      const long l = lo.empty() ? 0 : std::stol(trim(lo[0]));
-      const long h = hi.empty() ? 232 : std::stol(trim(hi[0]));
+      // An unreadable bound matches nothing (the plugin would refuse the file).
+      const long l = lo.empty() ? 0 : std::strtol(trim(lo[0]).c_str(), nullptr, 10);
+      const long h = hi.empty() ? 232 : std::strtol(trim(hi[0]).c_str(), nullptr, 10);
       if (domain >= l && domain <= h) return true;
     }
   }
