@@ -167,17 +167,21 @@ AttackReport run_attack(const LinkOptions& o, const std::string& side, bool skip
       bool ok = false;
       switch (kTopics[i].type) {
         case 0: {
-          Setpoint sp;
-          sp.machine_id = mid;
-          sp.session_id = 666;
-          sp.sequence = n;
-          sp.period_ns = 10'000'000;
-          sp.source_time_ns = now_ns;
-          sp.p_M = MachinePoint(0.01 * static_cast<double>(n), 0.0, 0.0);
+          // Eight new setpoints per sample (1.25 ms apart), so whatever got
+          // through would outnumber a 1 kHz stream's own.
           batch_buf.machine_id(mid);
           batch_buf.session_id(666);
-          batch_buf.count(1);
-          to_wire(sp, now_ns, batch_buf.history()[0]);
+          batch_buf.count(8);
+          for (std::uint64_t k = 0; k < 8; ++k) {
+            Setpoint sp;
+            sp.machine_id = mid;
+            sp.session_id = 666;
+            sp.sequence = 8 * n + k;
+            sp.period_ns = 1'250'000;
+            sp.source_time_ns = now_ns;
+            sp.p_M = MachinePoint(0.001 * static_cast<double>(sp.sequence), 0.0, 0.0);
+            to_wire(sp, now_ns, batch_buf.history()[k]);
+          }
           ok = writers[i]->write(&batch_buf);
           break;
         }

@@ -119,14 +119,15 @@ int run_machine(const LinkOptions& o, double duration_s) {
 }
 
 int run_station(const LinkOptions& o, std::uint64_t count, double rate_hz, std::uint64_t session, double linger_s,
-                double y_mm) {
+                double y_mm, double peer_timeout_s) {
   StationPrint inbox;
   const auto t0 = std::chrono::steady_clock::now();
   StationLink link(o, inbox);
   std::printf("READY\n");
   std::fflush(stdout);
-  if (!link.wait_for_peer(std::chrono::seconds(20))) {
-    std::fprintf(stderr, "station peer: no machine site within 20 s\n");
+  if (!link.wait_for_peer(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(peer_timeout_s)))) {
+    std::fprintf(stderr, "station peer: no machine site within %.0f s\n", peer_timeout_s);
     return 3;
   }
   // Participant start to the machine's heartbeat alive and both writers matched.
@@ -172,7 +173,7 @@ int main(int argc, char** argv) {
   std::string role;
   LinkFlags flags;
   std::uint64_t count = 1000, session = 1;
-  double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0, y_mm = 0.0;
+  double rate_hz = 1000.0, duration_s = 0.0, linger_s = 1.0, y_mm = 0.0, peer_timeout_s = 20.0;
   std::string forged_permissions_ca, forged_governance, forged_permissions, side = "all";
   app.add_option("--role", role, "machine | station | attack")->required();
   add_link_flags(app, flags);
@@ -182,6 +183,7 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s);
   app.add_option("--linger", linger_s);
   app.add_option("--y-mm", y_mm, "station: the y coordinate of every setpoint");
+  app.add_option("--peer-timeout", peer_timeout_s, "station: seconds to wait for the machine site");
   app.add_option("--attack-side", side, "attack: pose as station, machine or all");
   bool skip_crl = false;
   app.add_flag("--no-crl", skip_crl, "attack: do not load the revocation list");
@@ -197,7 +199,7 @@ int main(int argc, char** argv) {
     std::printf("MODE %s\n", o.secured() ? "secured" : "insecure");
     std::fflush(stdout);
     if (role == "machine") return run_machine(o, duration_s);
-    if (role == "station") return run_station(o, count, rate_hz, session, linger_s, y_mm);
+    if (role == "station") return run_station(o, count, rate_hz, session, linger_s, y_mm, peer_timeout_s);
     if (role == "attack") {
       o.security.permissions_ca = forged_permissions_ca;
       o.security.governance = forged_governance;
