@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -73,6 +74,7 @@ double pct(const std::vector<double>& v, double p) {
 // (or --pki DIR: one that holds bench-machine and bench-station, e.g. with
 // another governance).
 std::string g_pki_dir;
+bool g_pki_made = false;  // removed at the end when the benchmark made it
 std::string bench_pki() {
   std::string& dir = g_pki_dir;
   if (!dir.empty()) return dir;
@@ -83,6 +85,7 @@ std::string bench_pki() {
                           " --role station --name bench-station --machines 1 >/dev/null";
   if (std::system(cmd.c_str()) != 0) throw std::runtime_error("cannot make the benchmark's PKI with " + pki);
   dir = d;
+  g_pki_made = true;
   return dir;
 }
 
@@ -258,7 +261,8 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_link_latency: %s\n", e.what());
-    return 2;
+    rc = 2;
   }
+  if (g_pki_made) std::filesystem::remove_all(g_pki_dir);
   return rc;
 }
