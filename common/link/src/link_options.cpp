@@ -45,7 +45,7 @@ void require_security_choice(const LinkOptions& o) {
   throw std::invalid_argument(
       "the DDS link needs --security DIR --identity NAME (credentials made by `deploy/telemill pki init DIR` and "
       "`deploy/telemill pki add DIR --role station|machine --name NAME --machines ID`), or --insecure to run "
-      "without authentication and encryption, so that anyone on the network can drive the machine");
+      "without authentication or encryption (then anyone who reaches the DDS domain can drive the machine)");
 }
 
 std::string describe_security(const LinkOptions& o) {
