@@ -176,6 +176,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> peers;
   bool no_multicast = false;
   std::string bind;
+  std::string security_dir, identity;
+  bool insecure = false;
 
   cli.add_option("--profile", profile_arg, "machine profile name (config/machines/NAME.toml) or file")
       ->capture_default_str();
@@ -217,6 +219,7 @@ int main(int argc, char** argv) {
                  "mm the part guard shrinks the tool by (default: 0.02 on a mesh scene, 1e-6 on an analytic one)")
       ->check(CLI::Range(0.0, 0.999));
   telemill::link::add_discovery_flags(cli, peers, no_multicast, bind);
+  telemill::link::add_security_flags(cli, security_dir, identity, insecure);
   CLI11_PARSE(cli, argc, argv);
 
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -307,6 +310,9 @@ int main(int argc, char** argv) {
       // The impairment layer (and so a scheduled stall) starts in between.
       link_opening_mono_s = clock.now().seconds();
       telemill::link::apply_discovery_flags(lo, peers, no_multicast, bind);
+      telemill::link::apply_security_flags(lo, security_dir, identity, insecure);
+      telemill::link::require_security_choice(lo);
+      spdlog::info("link: {}", telemill::link::describe_security(lo));
       link = std::make_unique<telemill::link::MachineLink>(lo, watched, &latency);
       link_open_mono_s = clock.now().seconds();
       tee.attach(link.get());

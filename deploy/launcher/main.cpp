@@ -14,12 +14,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "demo_pki.hpp"
 #include "process.hpp"
 #include "summary.hpp"
 #include "telemill/core/clock.hpp"
@@ -68,6 +70,9 @@ struct Options {
   std::vector<std::string> peers;  // passed to both children
   bool no_multicast{false};
   std::string machine_netns, station_netns;
+  // ---- security ----
+  std::string pki{"out/pki"};
+  bool insecure{false};
 };
 
 // ---- two hosts (network namespaces) ----
@@ -177,6 +182,9 @@ int main(int argc, char** argv) {
   cli.add_flag("--no-multicast", o.no_multicast, "no multicast: the children find each other through --peer only");
   cli.add_option("--machine-netns", o.machine_netns, "run the machine site in this network namespace (as root)");
   cli.add_option("--station-netns", o.station_netns, "run the operator station in this network namespace (as root)");
+  cli.add_option("--pki", o.pki, "DDS Security credentials of the demo, made on first use (deploy/telemill pki)")
+      ->capture_default_str();
+  cli.add_flag("--insecure", o.insecure, "run the link without DDS Security (no authentication, no encryption)");
   CLI11_PARSE(cli, argc, argv);
 
   try {
@@ -221,6 +229,16 @@ int main(int argc, char** argv) {
         o.transport, "--impair", spec,       "--machine-id",           std::to_string(o.machine_id)};
     for (const auto& p : o.peers) link_args.insert(link_args.end(), {"--peer", p});
     if (o.no_multicast) link_args.push_back("--no-multicast");
+    // ---- security: secured unless --insecure, with the demo's own PKI ----
+    std::vector<std::string> machine_security = {"--insecure"}, station_security = {"--insecure"};
+    std::string security_mode = "insecure";
+    if (!o.insecure) {
+      const fs::path pki = fs::absolute(o.pki);
+      const telemill::demo::DemoIdentities ids = telemill::demo::ensure_demo_pki(pki, o.machine_id);
+      machine_security = {"--security", pki.string(), "--identity", ids.machine};
+      station_security = {"--security", pki.string(), "--identity", ids.station};
+      security_mode = "secured";
+    }
     auto machine_argv = [&](int incarnation) {
       std::vector<std::string> a = {
           (bin / "machine_site").string(),
@@ -233,6 +251,7 @@ int main(int argc, char** argv) {
       // The machine site checks its path against the same part (defense in depth).
       a.insert(a.end(), {"--scene", o.scene.empty() ? telemill::default_scene_for_task(o.task) : o.scene});
       a.insert(a.end(), link_args.begin(), link_args.end());
+      a.insert(a.end(), machine_security.begin(), machine_security.end());
       return in_netns(o.machine_netns, a);
     };
     auto operator_argv = [&](int incarnation, std::chrono::nanoseconds run_for) {
@@ -261,6 +280,7 @@ int main(int argc, char** argv) {
       if (incarnation > 0) a.push_back("--anchor-on-status");
       if (!o.quiet && incarnation == 0) a.push_back("--status-line");
       a.insert(a.end(), link_args.begin(), link_args.end());
+      a.insert(a.end(), station_security.begin(), station_security.end());
       return in_netns(o.station_netns, a);
     };
 
@@ -269,6 +289,7 @@ int main(int argc, char** argv) {
 
     std::cerr << "telemill demo: " << o.task << " on " << o.profile << ", one-way delay " << o.delay
               << (o.jitter != "0" ? " +- " + o.jitter : "") << ", loss " << o.loss << ", domain " << o.domain
+              << ", link " << (o.insecure ? "INSECURE (--insecure)" : "secured (credentials in " + o.pki + ")")
               << ", output in " << out.string() << "\n";
     if (!o.machine_netns.empty() || !o.station_netns.empty()) {
       std::cerr << "telemill demo: machine site in netns '" << o.machine_netns << "', operator station in netns '"
@@ -378,7 +399,12 @@ int main(int argc, char** argv) {
       throw std::runtime_error("the operator station did not run" + (last.empty() ? std::string(".") : ": " + last) +
                                " (log: " + (out / "operator_station.log").string() + ")");
     }
-    const telemill::demo::Summary s = telemill::demo::merge(in);
+    telemill::demo::Summary s = telemill::demo::merge(in);
+    {
+      nlohmann::json j = nlohmann::json::parse(s.json);
+      j["security"] = security_mode;
+      s.json = j.dump(2);
+    }
     std::cout << "\n" << s.human << std::flush;
     if (!o.summary.empty()) {
       std::ofstream f(o.summary);

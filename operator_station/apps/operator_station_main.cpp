@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
   bool no_multicast = false;
   std::string bind;
   std::string check_link;
+  std::string security_dir, identity;
+  bool insecure = false;
   cli.add_option("--profile", spec.machine, "machine profile (config/machines/NAME.toml)")->capture_default_str();
   cli.add_option("--device", spec.device, "haptic device profile (config/devices/NAME.toml)")->capture_default_str();
   cli.add_option("--backend", spec.backend, "device backend: sim | replay | sdk")->capture_default_str();
@@ -94,6 +96,7 @@ int main(int argc, char** argv) {
   cli.add_option("--check-link", check_link,
                  "with --link dds: wait for the machine site, measure the link for this long (e.g. 10s), report, "
                  "exit; sends no command");
+  link::add_security_flags(cli, security_dir, identity, insecure);
   spec.lockstep = false;
   CLI11_PARSE(cli, argc, argv);
   spec.realtime_priority = !no_rt;
@@ -118,6 +121,9 @@ int main(int argc, char** argv) {
       lo.impairment = link::parse_impairment_spec(impair);
       lo.impairment_layer = true;
       link::apply_discovery_flags(lo, peers, no_multicast, bind);
+      link::apply_security_flags(lo, security_dir, identity, insecure);
+      link::require_security_choice(lo);
+      spdlog::info("link: {}", link::describe_security(lo));
       dds = std::make_unique<link::StationLink>(lo, watched);
       spec.external_setpoints = dds.get();
       spec.external_commands = dds.get();

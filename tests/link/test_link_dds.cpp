@@ -34,7 +34,8 @@ using telemill::link::test::Child;
 namespace {
 
 std::unique_ptr<Child> spawn_peer(const std::string& role, int domain, std::vector<std::string> extra = {}) {
-  std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", role, "--domain", std::to_string(domain)};
+  // The unsecured library default on this side, so the peer is told --insecure.
+  std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", role, "--domain", std::to_string(domain), "--insecure"};
   args.insert(args.end(), extra.begin(), extra.end());
   return std::make_unique<Child>(args);
 }
@@ -203,12 +204,12 @@ TEST(LinkProcesses, MachineReceivesStreamOverShm) {
 // between hosts), and each measures the heartbeat round trip on its own clock.
 TEST(LinkProcesses, UnicastPeersWithoutMulticast) {
   RecordingMachineInbox inbox;
-  LinkOptions o = options(126);
+  LinkOptions o = options(127);
   o.peers = {"127.0.0.1"};
   o.multicast = false;
   MachineLink link(o, inbox);
   auto station = spawn_peer(
-      "station", 126, {"--peer", "127.0.0.1", "--no-multicast", "--count", "2000", "--rate", "1000", "--session", "8"});
+      "station", 127, {"--peer", "127.0.0.1", "--no-multicast", "--count", "2000", "--rate", "1000", "--session", "8"});
   ASSERT_TRUE(station->started());
   ASSERT_EQ(station->wait_exit(30s), 0);
   EXPECT_TRUE(inbox.wait(2s, [&] { return !inbox.commands.empty(); }));

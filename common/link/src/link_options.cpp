@@ -104,6 +104,30 @@ void LinkOptions::validate() const {
     throw std::invalid_argument(
         "link: peers, no-multicast and a bind address are UDP settings; transport = shm reaches only this host");
   }
+  if (insecure && security.requested()) {
+    throw std::invalid_argument("link: --insecure together with security settings (--security/--identity): choose one");
+  }
+  if (security.requested() && security.identity.empty() && security.certificate.empty()) {
+    throw std::invalid_argument("link: security needs the identity to use (--identity NAME)");
+  }
+}
+
+// ---- security ----
+void require_security_choice(const LinkOptions& o) {
+  if (o.secured() || o.insecure) return;
+  throw std::invalid_argument(
+      "the DDS link needs --security DIR --identity NAME (credentials made by `deploy/telemill pki init DIR` and "
+      "`deploy/telemill pki add DIR --role station|machine --name NAME --machines ID`), or --insecure to run "
+      "without authentication or encryption (then anyone who reaches the DDS domain can drive the machine)");
+}
+
+std::string describe_security(const LinkOptions& o) {
+  if (!o.secured()) {
+    return "INSECURE: no authentication, no access control, no encryption (anyone on the domain can drive it)";
+  }
+  const std::string who = !o.security.identity.empty() ? o.security.identity : o.security.certificate;
+  return "secured (DDS Security: PKI-DH, permissions, AES-GCM), identity '" + who + "'" +
+         (o.security.dir.empty() ? std::string() : " from " + o.security.dir);
 }
 
 std::string default_qos_file() {

@@ -13,6 +13,7 @@
 //        --reorder 1% --reorder-delay 20ms --stall-after 10s --stall-for 3s --seed 1
 //        --impair "delay=...,loss=..." (a whole spec; the single flags override it)
 //        --peer ADDR[:PORT] (repeatable) --no-multicast --bind ADDR
+//        --security DIR --identity NAME | --insecure (see add_security_flags)
 
 #include <CLI/CLI.hpp>
 #include <stdexcept>
@@ -38,6 +39,9 @@ struct LinkFlags {
   std::vector<std::string> peers;
   bool no_multicast{false};
   std::string bind;
+  // ---- security ----
+  std::string security_dir, identity;
+  bool insecure{false};
 };
 
 // ---- discovery beyond one LAN ----
@@ -58,6 +62,21 @@ inline void apply_discovery_flags(LinkOptions& o, const std::vector<std::string>
   o.peers = peers;
   o.multicast = !no_multicast;
   o.bind_address = bind;
+}
+
+// ---- security ----
+// --security DIR --identity NAME (credentials of `deploy/telemill pki`) or
+// --insecure. A binary calls require_security_choice(to_options(flags)) to
+// refuse a start that chose neither.
+inline void add_security_flags(CLI::App& app, std::string& dir, std::string& identity, bool& insecure) {
+  app.add_option("--security", dir, "DDS Security credentials directory (made by: deploy/telemill pki init DIR)");
+  app.add_option("--identity", identity, "identity in the --security directory (deploy/telemill pki add ... --name)");
+  app.add_flag("--insecure", insecure, "run the DDS link without authentication, access control or encryption");
+}
+inline void apply_security_flags(LinkOptions& o, const std::string& dir, const std::string& identity, bool insecure) {
+  o.security.dir = dir;
+  o.security.identity = identity;
+  o.insecure = insecure;
 }
 
 inline void add_link_flags(CLI::App& app, LinkFlags& f) {
@@ -81,6 +100,7 @@ inline void add_link_flags(CLI::App& app, LinkFlags& f) {
   app.add_option("--seed", f.seed, "seed of the impairment's random stream");
   app.add_flag("--impairment-layer", f.impairment_layer, "insert the impairment layer even on a clean link");
   add_discovery_flags(app, f.peers, f.no_multicast, f.bind);
+  add_security_flags(app, f.security_dir, f.identity, f.insecure);
 }
 
 inline LinkOptions to_options(const LinkFlags& f) {
@@ -107,6 +127,7 @@ inline LinkOptions to_options(const LinkFlags& f) {
   if (f.impair.empty() || f.seed != 1) c.seed = f.seed;
   o.impairment = c;
   apply_discovery_flags(o, f.peers, f.no_multicast, f.bind);
+  apply_security_flags(o, f.security_dir, f.identity, f.insecure);
   o.validate();
   return o;
 }
