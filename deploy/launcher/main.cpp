@@ -311,7 +311,7 @@ int main(int argc, char** argv) {
     };
     auto elapsed = [&] { return std::chrono::steady_clock::now() - t0; };
     // Discovery plus the command round trip happen before the task starts.
-    const auto station_deadline = duration + 4 * delay + 60s;
+    const auto station_deadline = duration + (o.insecure ? 4 : 16) * delay + 60s;
     bool fault_done = !fault.has_value();
     bool restart_done = !(fault && fault->restart_after);
     std::chrono::nanoseconds killed_at{0};

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   std::string expect_delay = "0";
   bool status_line_on = false;
   bool take_control = false;
+  bool secured = false;
   std::int64_t take_control_sent_ns = -1;
   std::string device_timeout = "50ms";
   // ---- discovery beyond one LAN ----
@@ -115,6 +116,7 @@ int main(int argc, char** argv) {
     if (link_kind == "dds") {
       link::LinkOptions lo;
       lo.domain_id = domain;
+      secured = !insecure;
       lo.machine_id = spec.machine_id;
       lo.qos_file = qos_file;
       lo.transport = link::parse_transport(transport);
@@ -151,7 +153,9 @@ int main(int argc, char** argv) {
     }
     // Discovery and a command round trip cross the (slow) link before the
     // task starts; the machine must be homed where the virtual tool starts.
-    const auto wait = std::chrono::seconds(20) + 4 * delay;
+    // A secured link authenticates first: a handshake, the key exchange and
+    // secured endpoint discovery each cross it, several round trips more.
+    const auto wait = std::chrono::seconds(20) + (secured ? 16 : 4) * delay;
     if (!dds->wait_for_peer(wait)) {
       spdlog::error("operator_station: no machine site {} answered on DDS domain {} within {} s", spec.machine_id,
                     domain, std::chrono::duration<double>(wait).count());

@@ -63,13 +63,17 @@ bool needs_operator(MachineState s, Reason r) {
 
 bool AnalysisLoop::other_controls(const StatusSnapshot& st) const noexcept {
   const std::uint64_t own = own_id_.load(std::memory_order_acquire);
-  return own != 0 && st.controller_id != 0 && st.controller_id != own;
+  // Once another station took control this one observes, even after that
+  // station has gone: driving again is its operator's decision (take
+  // control), never the side effect of someone else leaving.
+  return own != 0 && (yielded_ || (st.controller_id != 0 && st.controller_id != own));
 }
 
 bool AnalysisLoop::stream_stopped(const StatusSnapshot& st) noexcept {
   const auto ms = static_cast<MachineState>(st.state);
   const auto why = static_cast<Reason>(st.reason);
   if (other_controls(st)) {
+    yielded_ = true;
     hold_for(WaitCause::other_station, st.rx_ns);
     return true;
   }
@@ -204,6 +208,7 @@ std::int64_t AnalysisLoop::step(MonoTime now) noexcept {
     // reports a position that means nothing, and a moving one a position it
     // has already left, so the tool stays held until such a status comes.
     if (new_status && other_controls(last_status_)) {
+      yielded_ = yielded_ || recovering_;
       wait_cause_.store(static_cast<std::uint8_t>(WaitCause::other_station), std::memory_order_release);
     } else if (new_status && needs_operator(static_cast<MachineState>(last_status_.state),
                                             static_cast<Reason>(last_status_.reason))) {

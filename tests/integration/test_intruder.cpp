@@ -44,7 +44,9 @@ Intrusion run_with_intruder(const std::string& name, const std::string& attack, 
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   });
   Intrusion r;
-  r.demo = run_demo(name, {"--duration", "14s", "--delay", "100ms", "--domain", domain});
+  // Without DDS Security: these are the checks that stay in force inside an
+  // authenticated domain (a stray or replayed sample of a permitted writer).
+  r.demo = run_demo(name, {"--duration", "14s", "--delay", "100ms", "--domain", domain, "--insecure"});
   r.intruder_exit = intruder.get();
   std::ifstream in(report);
   std::string line, last;

@@ -156,6 +156,7 @@ class AnalysisLoop {
   bool need_fresh_{false};          // anchor only on a status that saw session_
   std::atomic<std::uint64_t> own_id_{0};
   std::atomic<bool> anchor_refused_{false};
+  bool yielded_{false};  // another station took control from this one
   bool other_controls(const StatusSnapshot& st) const noexcept;
   std::uint64_t last_status_count_{0};
   std::atomic<std::uint8_t> wait_cause_{0};
