@@ -359,8 +359,9 @@ TEST_P(Attacked, MachineSiteNeitherMovesNorChangesStateAndTheStreamGoesOn) {
 }
 
 // The same attack on an --insecure machine site succeeds, so the checks
-// above can fail: the attacker's commands enable it, its heartbeats pass for
-// the station's, its setpoints mix into the stream.
+// above can fail: the attacker's commands enable it and its setpoints reach
+// the machine. (Its forged heartbeats count as another station's writer,
+// which the machine tracks apart: they no longer pass for a restart.)
 TEST_F(Pki, TheSameAttackOnAnInsecureMachineSiteSucceeds) {
   const Attack a{"no_identity", {"--insecure"}, "all", false};
   const Scenario sc = run_scenario("insecure_control", 189, {"--insecure"}, {"--insecure"}, a);
@@ -369,7 +370,6 @@ TEST_F(Pki, TheSameAttackOnAnInsecureMachineSiteSucceeds) {
   const auto& l = sc.machine["link"];
   EXPECT_NE(sc.machine["state"], "DISABLED") << "the attacker's enable did not arrive";
   EXPECT_GT(l["commands_received"].get<std::uint64_t>(), 1u);
-  EXPECT_GT(l["peer_restarts"].get<std::uint64_t>(), 0u);
   EXPECT_GT(l["setpoints_delivered"].get<std::uint64_t>() + l["missing"].get<std::uint64_t>(), 6000u);
 }
 
