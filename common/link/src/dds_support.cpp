@@ -332,7 +332,7 @@ LinkQuality PeerMonitor::quality() const {
   for (const PeerWriter& p : peers_) {
     if (!p.used || !p.alive) continue;
     const LinkQuality q = p.estimator.quality();
-    if (worst.heartbeats == 0 || q.delay_spread_ns > worst.delay_spread_ns) worst.delay_spread_ns = q.delay_spread_ns;
+    worst.delay_spread_ns = std::max(worst.delay_spread_ns, q.delay_spread_ns);
     worst.max_gap_ns = std::max(worst.max_gap_ns, q.max_gap_ns);
     worst.stale_after_ns = std::max(worst.stale_after_ns, q.stale_after_ns);
     worst.heartbeats = std::max(worst.heartbeats, q.heartbeats);
