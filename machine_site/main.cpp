@@ -426,6 +426,7 @@ int main(int argc, char** argv) {
         j["guard"] = {{"enabled", false}};
       }
       j["max_tracking_error_incl_takeup_mm"] = app.core().max_tracking_error_incl_takeup_mm();
+      j["streams"] = nlohmann::json::parse(ms::streams_json(app.core()));
       if (sim != nullptr) j["sim"] = nlohmann::json::parse(ms::sim_summary_json(*sim));
       out << j.dump(2) << "\n";
     }

@@ -426,7 +426,9 @@ void PeerMonitor::run() {
     }
     update_alive();
     if (quality_report_ && std::chrono::steady_clock::now() >= next_quality) {
-      next_quality += std::chrono::seconds(1);
+      // Often enough that a stream opening in the link's first seconds
+      // already finds its measure.
+      next_quality += std::chrono::milliseconds(250);
       lk.unlock();
       const LinkQuality q = quality();
       quality_report_(q);

@@ -50,6 +50,20 @@ std::string summary_json(const MachineStatus& st, const LoopStats& loop, const D
   return j.dump(2);
 }
 
+std::string streams_json(const MachineCore& core) {
+  nlohmann::json list = nlohmann::json::array();
+  for (std::size_t i = 0; i < core.streams_kept(); ++i) {
+    const StreamRecord& r = core.streams()[i];
+    nlohmann::json e = {{"playout_latency_s", r.latency_s},
+                        {"worst_late_s", r.worst_late_s},
+                        {"late_after_end_s", r.late_after_end_s},
+                        {"ended_by", r.ended ? std::string(to_string(r.ended_by)) : std::string("still running")}};
+    if (r.link_spread_s >= 0.0) e["link_spread_s"] = r.link_spread_s;
+    list.push_back(std::move(e));
+  }
+  return nlohmann::json{{"total", core.streams_total()}, {"first", list}}.dump();
+}
+
 std::string sim_summary_json(const SimMillBackend& sim) {
   nlohmann::json axes = nlohmann::json::array();
   for (int i = 0; i < 3; ++i) {

@@ -75,8 +75,11 @@ void MachineCore::on_command(const Command& cmd, MonoTime rx_time) noexcept {
 }
 
 void MachineCore::on_link_quality(const LinkQuality& q) noexcept {
-  // A handful of heartbeats say little about a link's spread.
-  if (q.heartbeats >= 20) link_spread_ns_.store(q.delay_spread_ns, std::memory_order_release);
+  // A handful of heartbeats say little about a link's spread; the chooser
+  // widens one from a short window.
+  if (q.heartbeats < 10) return;
+  link_heartbeats_.store(q.heartbeats, std::memory_order_relaxed);
+  link_spread_ns_.store(q.delay_spread_ns, std::memory_order_release);
 }
 
 void MachineCore::on_peer_lost(const Origin& participant, MonoTime) noexcept {
@@ -157,7 +160,7 @@ Status MachineCore::step(MonoTime now) noexcept {
       state_ = MachineState::hold;
       reason_ = Reason::stream_starved;
       ++counters_.holds;
-      end_stream();
+      end_stream(Reason::stream_starved);
     }
   }
 
@@ -259,6 +262,7 @@ void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
   Reason r = validator_.check_content(sp);
   if (r == Reason::none) r = in.refused;
   if (r != Reason::none) return reject(r, now);
+  if (!validator_.active()) note_late_after_end(sp, rx);
 
   if (state_ == MachineState::running && validator_.active()) {
     r = validator_.check_next(sp, rx);
@@ -285,8 +289,16 @@ void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
   }
   // A fresh stream: its latency is fixed now, on the machine clock.
   const std::int64_t spread_ns = link_spread_ns_.load(std::memory_order_acquire);
-  latency_s_ = latency_.choose(static_cast<double>(sp.period_ns) * 1e-9,
-                               spread_ns < 0 ? -1.0 : static_cast<double>(spread_ns) * 1e-9);
+  const double spread_s = spread_ns < 0 ? -1.0 : static_cast<double>(spread_ns) * 1e-9;
+  latency_s_ = latency_.choose(static_cast<double>(sp.period_ns) * 1e-9, spread_s,
+                               link_heartbeats_.load(std::memory_order_relaxed));
+  if (streams_total_ < kStreamRecords) {
+    StreamRecord& rec = streams_[streams_total_];
+    rec = StreamRecord{};
+    rec.latency_s = latency_s_;
+    rec.link_spread_s = spread_s;
+  }
+  ++streams_total_;
   const double stale_s = cfg_.stale_after_s < 0.0 ? latency_s_ : cfg_.stale_after_s;
   validator_.begin(sp, rx, seconds_to_nanos(stale_s).count());
   session_origin_ = sp.origin;
@@ -301,15 +313,38 @@ void MachineCore::handle_setpoint(const RxSetpoint& in, MonoTime now) noexcept {
   reason_ = Reason::none;
 }
 
+void MachineCore::note_late_after_end(const Setpoint& sp, MonoTime rx) noexcept {
+  // A setpoint of the stream that just ended, from its own writer, arriving
+  // after the end: a stream that starved never accepted its latest setpoint,
+  // so without this the next stream's latency would not cover it.
+  if (streams_total_ == 0 || sp.session_id != validator_.session() || !(sp.origin == session_origin_)) return;
+  std::int64_t late_ns = 0;
+  if (!validator_.lateness_ns(sp, rx, late_ns) || late_ns <= 0) return;
+  const double late_s = static_cast<double>(late_ns) * 1e-9;
+  latency_.observe_late(late_s);
+  if (StreamRecord* rec = current_record()) rec->late_after_end_s = std::max(rec->late_after_end_s, late_s);
+}
+
 void MachineCore::reject(Reason r, MonoTime now) noexcept {
   count_refusal(r);
   // Never skip: a stream with a bad setpoint stops (the next one would jump).
   if (state_ == MachineState::running) enter_hold(r, now);
 }
 
-void MachineCore::end_stream() noexcept {
+StreamRecord* MachineCore::current_record() noexcept {
+  if (streams_total_ == 0 || streams_total_ > kStreamRecords) return nullptr;
+  return &streams_[streams_total_ - 1];
+}
+
+void MachineCore::end_stream(Reason why) noexcept {
   if (validator_.active()) {
-    latency_.observe_stream(static_cast<double>(validator_.max_lateness_ns()) * 1e-9);
+    const double worst_late_s = static_cast<double>(validator_.max_lateness_ns()) * 1e-9;
+    latency_.observe_stream(worst_late_s);
+    if (StreamRecord* rec = current_record()) {
+      rec->worst_late_s = worst_late_s;
+      rec->ended_by = why;
+      rec->ended = true;
+    }
     validator_.end();
     // Its setpoints still in flight must not reopen it mid-stream: a stream
     // opens only with a new session, at the point the machine rests at.
@@ -321,7 +356,7 @@ void MachineCore::enter_hold(Reason r, MonoTime now) noexcept {
   if (state_ == MachineState::running) {
     counters_.executed += traj_.begin_hold(now.ns, playout_);
     ++counters_.holds;
-    end_stream();
+    end_stream(r);
     state_ = MachineState::hold;
     reason_ = r;
   } else if (state_ == MachineState::hold && r == Reason::feed_hold) {
@@ -334,7 +369,7 @@ void MachineCore::enter_stop_state(MachineState s, Reason r, MonoTime now) noexc
   drive_.stop_output(now);
   traj_.set_idle(traj_.sample().p_M);
   playout_.clear();
-  end_stream();
+  end_stream(r);
   state_ = s;
   reason_ = r;
   homed_ = false;  // steps may have been lost
@@ -420,7 +455,7 @@ CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept
         return refuse(Reason::wrong_state);  // moving, or needs reset first
       }
       drive_.enable(false, now);
-      end_stream();
+      end_stream(Reason::none);
       state_ = MachineState::disabled;
       reason_ = Reason::none;
       spindle_on_ = false;
@@ -436,7 +471,7 @@ CommandAck MachineCore::apply_command(const Command& cmd, MonoTime now) noexcept
       if (!(state_ == MachineState::needs_home || state_ == MachineState::ready || stopped)) {
         return refuse(Reason::wrong_state);
       }
-      end_stream();
+      end_stream(Reason::none);
       traj_.set_idle(cmd.p_M);
       backlash_.reset(path_mm());
       catchup_.reset();

@@ -12,6 +12,10 @@ namespace telemill::machine_site {
 std::string summary_json(const MachineStatus& st, const LoopStats& loop, const DriveCycleStats& drive,
                          const std::string& profile, const std::string& backend);
 
+// The streams the machine played: playout latency chosen, the link spread it
+// came from, how late the setpoints were and what ended each (JSON).
+std::string streams_json(const MachineCore& core);
+
 // Per axis of the simulated mill: steps lost, the generator's fastest rate
 // and the first slip, if any (JSON).
 std::string sim_summary_json(const SimMillBackend& sim);

@@ -36,8 +36,20 @@
 
 namespace telemill::machine_site {
 
+// One stream's playout, kept for the summary: the latency chosen at its
+// start, what it was chosen from, and how late its setpoints came.
+struct StreamRecord {
+  double latency_s{0.0};         // playout latency fixed at the start
+  double link_spread_s{-1.0};    // heartbeat delay spread it was chosen from (-1: none)
+  double worst_late_s{0.0};      // latest accepted setpoint, relative to the first
+  double late_after_end_s{0.0};  // latest of its setpoints that came after it ended
+  Reason ended_by{Reason::none};
+  bool ended{false};
+};
+
 class MachineCore final : public MachineInbox {
  public:
+  static constexpr std::size_t kStreamRecords = 32;
   static constexpr std::size_t kSetpointInbox = 1024;
   static constexpr std::size_t kCommandInbox = 64;
 
@@ -82,6 +94,11 @@ class MachineCore final : public MachineInbox {
   double stream_period_s() const noexcept { return static_cast<double>(validator_.period_ns()) * 1e-9; }
   const MachineProfile& profile() const noexcept { return profile_; }
   const CoreConfig& config() const noexcept { return cfg_; }
+  // The first kStreamRecords streams (servo thread, or after it stopped), and
+  // how many there were in all.
+  const StreamRecord* streams() const noexcept { return streams_.data(); }
+  std::size_t streams_kept() const noexcept { return streams_total_ < kStreamRecords ? streams_total_ : kStreamRecords; }
+  std::size_t streams_total() const noexcept { return streams_total_; }
 
  private:
   struct RxSetpoint {
@@ -105,7 +122,9 @@ class MachineCore final : public MachineInbox {
   void reject(Reason r, MonoTime now) noexcept;
   void enter_hold(Reason r, MonoTime now) noexcept;
   void enter_stop_state(MachineState s, Reason r, MonoTime now) noexcept;
-  void end_stream() noexcept;
+  void end_stream(Reason why) noexcept;
+  void note_late_after_end(const Setpoint& sp, MonoTime rx) noexcept;
+  StreamRecord* current_record() noexcept;
   void fill_status(MonoTime now) noexcept;
   std::array<double, 3> path_mm() const noexcept;
 
@@ -121,6 +140,7 @@ class MachineCore final : public MachineInbox {
   std::atomic<std::uint64_t> inbox_overflow_{0};
   std::atomic<bool> peer_alive_{true};
   std::atomic<std::int64_t> link_spread_ns_{-1};  // -1: not measured
+  std::atomic<std::uint64_t> link_heartbeats_{0};  // the spread's sample count
   SpscRing<Origin> lost_rx_{16};                  // stations whose liveliness was lost
 
   SetpointValidator validator_;
@@ -161,6 +181,8 @@ class MachineCore final : public MachineInbox {
   std::int64_t last_now_ns_{INT64_MIN};
   MachineCounters counters_{};
   MachineStatus status_{};
+  std::array<StreamRecord, kStreamRecords> streams_{};
+  std::size_t streams_total_{0};
 };
 
 }  // namespace telemill::machine_site

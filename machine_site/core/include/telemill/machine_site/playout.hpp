@@ -56,20 +56,30 @@ class PlayoutBuffer {
 // constant while the stream lasts. Fixed mode returns the configured value.
 // Auto mode (configured latency < 0) takes the larger of two rules:
 // - earlier streams: L = clamp(2 T + 2 * worst_late, 50 ms, 2 s), starting
-//   from 0.3 s before any stream has been seen;
+//   from 0.3 s before any stream has been seen; worst_late is the last
+//   stream's, including its setpoints that came after it ended (the one a
+//   starved stream waited for among them);
 // - the link as measured (link_spread_s >= 0: the spread of the station's
 //   one-way heartbeat delay, see telemill/link/link_quality.hpp): a setpoint
 //   can be later than the stream's first by up to that spread, so
-//   L >= 2 T + 1.5 * spread + 50 ms, up to kMaxLinkLatencyS.
+//   L >= 2 T + 1.5 * spread + 50 ms, up to kMaxLinkLatencyS. A spread from
+//   fewer than kSettledHeartbeats heartbeats (the first seconds of a link)
+//   has not yet seen the link's tail: it counts 2.5 times instead.
 // The link rule only ever raises L: a quiet spell of heartbeats is no proof
 // that the host will not stall the next stream.
 class PlayoutLatencyChooser {
  public:
   static constexpr double kMaxLinkLatencyS = 30.0;
+  static constexpr std::uint64_t kSettledHeartbeats = 200;
   explicit PlayoutLatencyChooser(double configured_s) : configured_s_(configured_s) {}
   bool automatic() const noexcept { return configured_s_ < 0.0; }
-  double choose(double period_s, double link_spread_s = -1.0) const noexcept;
+  // link_heartbeats: how many heartbeats the spread was measured over.
+  double choose(double period_s, double link_spread_s = -1.0,
+                std::uint64_t link_heartbeats = kSettledHeartbeats) const noexcept;
   void observe_stream(double worst_late_s) noexcept;
+  // A setpoint of the last stream that came after it ended, this late on its
+  // schedule: the next stream covers it too.
+  void observe_late(double late_s) noexcept;
 
  private:
   double configured_s_;
