@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(telemill VERSION 0.1.0 DESCRIPTION "Direct haptic control of a milling machine across a network" LANGUAGES CXX)
+project(telemill VERSION 0.1.0 DESCRIPTION "Direct haptic control of a milling machine across a network" LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +22,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fcl 0.7 REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
+# Another vendor on the domain, for the security tests (tests/link).
+find_package(CycloneDDS 0.10 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)

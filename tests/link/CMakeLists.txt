@@ -38,3 +38,39 @@ target_compile_definitions(test_link_security PRIVATE
   TELEMILL_MACHINE_SITE="$<TARGET_FILE:machine_site>"
   TELEMILL_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
 add_dependencies(test_link_security telemill_link_peer machine_site)
+
+# A participant of another DDS vendor (Cyclone DDS, through its C API) on the
+# project's own IDL, compiled by Cyclone's idlc into the build tree. The IDL's
+# structs carry no extensibility annotation: `-x final` says what fastddsgen
+# assumes, so both vendors agree on XCDR1 for them.
+find_program(CYCLONEDDS_IDLC idlc REQUIRED)
+set(cyclone_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/cyclone_idl)
+add_custom_command(
+  OUTPUT ${cyclone_gen_dir}/telemill_link.c ${cyclone_gen_dir}/telemill_link.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${cyclone_gen_dir}
+  COMMAND ${CYCLONEDDS_IDLC} -x final -o ${cyclone_gen_dir} ${PROJECT_SOURCE_DIR}/idl/telemill_link.idl
+  DEPENDS ${PROJECT_SOURCE_DIR}/idl/telemill_link.idl
+  COMMENT "idlc telemill_link.idl (Cyclone DDS)"
+  VERBATIM)
+add_library(telemill_idl_cyclone STATIC ${cyclone_gen_dir}/telemill_link.c)
+target_include_directories(telemill_idl_cyclone SYSTEM PUBLIC ${cyclone_gen_dir})
+target_link_libraries(telemill_idl_cyclone PUBLIC CycloneDDS::ddsc)
+telemill_relax_warnings(telemill_idl_cyclone)
+add_executable(telemill_cyclone_peer cyclone_peer.cpp)
+target_link_libraries(telemill_cyclone_peer PRIVATE telemill_idl_cyclone CLI11::CLI11 nlohmann_json::nlohmann_json
+  telemill::options)
+
+# The Cyclone peer against a secured and an insecure machine_site (real
+# processes, domains 80-81): serial, like the other multi-process runs.
+telemill_add_gtest(test_link_cyclone
+  SOURCES test_link_cyclone.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "link;slow"
+  TIMEOUT 240
+  SERIAL)
+target_compile_definitions(test_link_cyclone PRIVATE
+  TELEMILL_LINK_PEER="$<TARGET_FILE:telemill_link_peer>"
+  TELEMILL_MACHINE_SITE="$<TARGET_FILE:machine_site>"
+  TELEMILL_CYCLONE_PEER="$<TARGET_FILE:telemill_cyclone_peer>"
+  TELEMILL_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
+add_dependencies(test_link_cyclone telemill_link_peer machine_site telemill_cyclone_peer)
