@@ -66,3 +66,13 @@ telemill_add_gtest(test_integration_two_hosts
   SERIAL)
 target_compile_definitions(test_integration_two_hosts PRIVATE TELEMILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_integration_two_hosts telemill-demo machine_site operator_station)
+# Another DDS vendor's participant (Cyclone DDS, tests/link/cyclone_peer.cpp)
+# while a secured and an insecure demo run: serial, like the other
+# multi-process runs.
+telemill_add_gtest(test_integration_cyclone
+  SOURCES test_cyclone.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 300
+  SERIAL)
+add_dependencies(test_integration_cyclone telemill_cyclone_peer telemill-demo machine_site operator_station)

@@ -93,6 +93,7 @@ struct Options {
   std::uint32_t machine_id{1};
   std::uint64_t live_session{1};
   double duration_s{5.0};
+  double after_s{0.0};
 };
 
 // CommandType values of common/core/include/telemill/core/messages.hpp.
@@ -106,7 +107,11 @@ std::int64_t now_ns() {
   return std::chrono::steady_clock::now().time_since_epoch().count();
 }
 
-void fill_batch(telemill_idl_SetpointBatch& b, std::uint32_t machine_id, std::uint64_t session, std::uint64_t first) {
+// Eight new setpoints per sample, 1.25 ms apart, so that whatever got
+// through would outnumber a 1 kHz stream's own; the k-th of the attack is
+// k um from where a homed machine stands.
+void fill_batch(telemill_idl_SetpointBatch& b, std::uint32_t machine_id, std::uint64_t session,
+                std::uint64_t first_sequence, std::uint64_t first_point) {
   std::memset(&b, 0, sizeof b);
   b.machine_id = machine_id;
   b.session_id = session;
@@ -114,12 +119,11 @@ void fill_batch(telemill_idl_SetpointBatch& b, std::uint32_t machine_id, std::ui
   const std::int64_t t = now_ns();
   for (std::uint64_t k = 0; k < 8; ++k) {
     telemill_idl_SetpointPoint& p = b.history[k];
-    p.seq_no = first + k;
+    p.seq_no = first_sequence + k;
     p.source_time_ns = t;
     p.period_ns = 1'250'000;
     p.write_time_ns = t;
-    // From where a homed machine stands, 1 um further each point.
-    p.p_M.x = 0.001 * static_cast<double>(first + k - (session == kForeignSession ? 0 : kSequenceLead));
+    p.p_M.x = 0.001 * static_cast<double>(first_point + k);
   }
 }
 
@@ -195,16 +199,25 @@ int run(const Options& o) {
   };
 
   const auto start = std::chrono::steady_clock::now();
-  for (std::uint64_t n = 0; std::chrono::steady_clock::now() - start < std::chrono::duration<double>(o.duration_s);
-       ++n) {
+  const auto attack_from = start + std::chrono::duration<double>(o.after_s);
+  const auto attack_until = attack_from + std::chrono::duration<double>(o.duration_s);
+  std::uint64_t n = 0;  // attack ticks
+  std::uint64_t live_written = 0;
+  for (auto now = start; now < attack_until; now = std::chrono::steady_clock::now()) {
     auto count = [&](dds_return_t rc) { rc == DDS_RETCODE_OK ? ++written : ++write_errors; };
-    if (w_setpoints > 0) {
-      fill_batch(batch, o.machine_id, kForeignSession, 8 * n);
+    const bool attacking = now >= attack_from;
+    // The live session and its position as the status tells them (insecure);
+    // a guess otherwise.
+    const std::uint64_t live = have_status && status.session_id != 0 ? status.session_id : o.live_session;
+    const std::uint64_t live_last = have_status ? status.last_sequence : 0;
+    if (attacking && w_setpoints > 0) {
+      fill_batch(batch, o.machine_id, kForeignSession, 8 * n, 8 * n);
       count(dds_write(w_setpoints, &batch));
-      fill_batch(batch, o.machine_id, o.live_session, kSequenceLead + 8 * n);
+      fill_batch(batch, o.machine_id, live, live_last + kSequenceLead + 8 * n, 8 * n);
       count(dds_write(w_setpoints, &batch));
+      live_written = live;
     }
-    if (w_heartbeat > 0) {
+    if (attacking && w_heartbeat > 0) {
       heartbeat = {};
       heartbeat.machine_id = o.machine_id;
       heartbeat.incarnation = 0xc1c10e;
@@ -212,7 +225,7 @@ int run(const Options& o) {
       heartbeat.sent_time_ns = now_ns();
       count(dds_write(w_heartbeat, &heartbeat));
     }
-    if (w_commands > 0 && n % 10 == 0) {
+    if (attacking && w_commands > 0 && n % 10 == 0) {
       command = {};
       command.machine_id = o.machine_id;
       command.command_id = kFirstCommandId + commands_sent;
@@ -247,6 +260,7 @@ int run(const Options& o) {
       }
       if (k > 0) dds_return_loan(r_participants, ptrs, k);
     }
+    if (attacking) ++n;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 
@@ -272,6 +286,7 @@ int run(const Options& o) {
   out["written"] = written;
   out["write_errors"] = write_errors;
   out["commands_sent"] = commands_sent;
+  out["live_session_written"] = live_written;
   out["read_status"] = read_status;
   out["read_heartbeats"] = read_heartbeats;
   out["acks"] = acks;
@@ -297,6 +312,7 @@ int main(int argc, char** argv) {
   app.add_option("--machine-id", o.machine_id, "the machine whose partition telemill/m<id> it joins");
   app.add_option("--live-session", o.live_session, "the session it writes far ahead of (a guess when secured)");
   app.add_option("--duration", o.duration_s, "seconds to attack")->check(CLI::PositiveNumber);
+  app.add_option("--after", o.after_s, "seconds to only listen before the attack")->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   return run(o);
 }
