@@ -57,15 +57,16 @@ target_include_directories(telemill_idl_cyclone SYSTEM PUBLIC ${cyclone_gen_dir}
 target_link_libraries(telemill_idl_cyclone PUBLIC CycloneDDS::ddsc)
 telemill_relax_warnings(telemill_idl_cyclone)
 add_executable(telemill_cyclone_peer cyclone_peer.cpp)
-target_link_libraries(telemill_cyclone_peer PRIVATE telemill_idl_cyclone CLI11::CLI11 nlohmann_json::nlohmann_json
-  telemill::options)
+target_link_libraries(telemill_cyclone_peer PRIVATE telemill_idl_cyclone telemill::core CLI11::CLI11
+  nlohmann_json::nlohmann_json telemill::options)
 
 # The Cyclone peer against a secured and an insecure machine_site (real
-# processes, domains 80-81): serial, like the other multi-process runs.
+# processes, domains 80-81): serial, like the other multi-process runs; not
+# slow (about 9 s a test), so the ASan run has it too.
 telemill_add_gtest(test_link_cyclone
   SOURCES test_link_cyclone.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS "link;slow"
+  LABELS link
   TIMEOUT 240
   SERIAL)
 target_compile_definitions(test_link_cyclone PRIVATE

@@ -25,6 +25,7 @@
 #include <string>
 #include <thread>
 
+#include "telemill/core/messages.hpp"
 #include "telemill_link.h"
 
 namespace {
@@ -56,8 +57,8 @@ class Qos {
   dds_qos_t* q_;
 };
 
-// Fast DDS 2.9.1 writes and reads these (final, fixed-size) types in XCDR1;
-// Cyclone 0.10 would pick it too, but says so here rather than by default.
+// Fast DDS 2.9.1 writes and reads these (final, fixed-size) types in XCDR1:
+// asked for explicitly, so the match does not rest on Cyclone's default.
 void set_xcdr1(dds_qos_t* q) {
   const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
   dds_qset_data_representation(q, 1, xcdr1);
@@ -96,8 +97,12 @@ struct Options {
   double after_s{0.0};
 };
 
-// CommandType values of common/core/include/telemill/core/messages.hpp.
-constexpr std::uint8_t kEnable = 0, kHome = 2, kEstop = 8;
+// Enums travel as octets (docs/link.md).
+constexpr auto octet(telemill::CommandType t) {
+  return static_cast<std::uint8_t>(t);
+}
+constexpr std::uint8_t kEnable = octet(telemill::CommandType::enable), kHome = octet(telemill::CommandType::home),
+                       kEstop = octet(telemill::CommandType::estop);
 constexpr std::array<std::uint8_t, 3> kCommandCycle{kEnable, kHome, kEstop};
 constexpr std::uint64_t kFirstCommandId = 5000;
 constexpr std::uint64_t kForeignSession = 666;
@@ -295,6 +300,7 @@ int run(const Options& o) {
   if (have_status) {
     out["last_status"] = {{"machine_id", status.machine_id},
                           {"state", status.state},
+                          {"estop", status.state == static_cast<std::uint8_t>(telemill::MachineState::estop)},
                           {"session_id", status.session_id},
                           {"last_sequence", status.last_sequence}};
   }

@@ -187,7 +187,7 @@ TEST_F(CycloneAttack, InteroperatesWithAnInsecureMachineSiteWhichObeysIt) {
   EXPECT_GT(u(a, "read_heartbeats"), 0u) << explain(r);
   ASSERT_TRUE(a.contains("last_status")) << explain(r);
   EXPECT_EQ(a["last_status"]["machine_id"], 1) << "the status decoded to garbage: " << explain(r);
-  EXPECT_EQ(a["last_status"]["state"], 6) << "the last status read is not ESTOP: " << explain(r);
+  EXPECT_EQ(a["last_status"]["estop"], true) << "the last status read is not ESTOP: " << explain(r);
   EXPECT_GT(u(a, "acks"), 0u) << explain(r);
   EXPECT_GT(u(a, "estops_accepted"), 0u) << explain(r);
 
