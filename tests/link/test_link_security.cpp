@@ -392,7 +392,9 @@ struct Capture {
 };
 
 // One secured or insecure stream on `domain`, captured on loopback with a
-// filter on that domain's RTPS ports (7400 + 250 d + 0..249).
+// filter on packets sent to that domain's RTPS ports (7400 + 250 d +
+// 0..249). Destination only: these ports lie in the kernel's ephemeral
+// range, so another test's sending socket may have one as its source port.
 Capture capture_run(int domain, const std::vector<std::string>& credentials_m,
                     const std::vector<std::string>& credentials_s, double y_mm) {
   Capture c;
@@ -404,7 +406,7 @@ Capture capture_run(int domain, const std::vector<std::string>& credentials_m,
   const fs::path file = scratch() / ("capture-" + std::to_string(domain) + ".pcap");
   const int lo = 7400 + 250 * domain;
   Child dump({tcpdump.string(), "-i", "lo", "-U", "-w", file.string(),
-              "udp portrange " + std::to_string(lo) + "-" + std::to_string(lo + 249)});
+              "udp dst portrange " + std::to_string(lo) + "-" + std::to_string(lo + 249)});
   std::this_thread::sleep_for(1500ms);
   if (!fs::exists(file)) {
     c.why = "tcpdump cannot capture on lo here (no CAP_NET_RAW?)";
