@@ -95,8 +95,8 @@ TEST(Ownership, OnlyTheControllerCommandsButAnyoneMayEstop) {
   Harness h(sherline());
   stream_with(h, 7, 30, [](int, const MachinePoint&) {});
   h.run_for(0.2);
-  for (CommandType t : {CommandType::reset, CommandType::disable, CommandType::feed_hold, CommandType::resume,
-                        CommandType::coolant}) {
+  for (CommandType t : {CommandType::reset, CommandType::disable, CommandType::resume, CommandType::coolant,
+                        CommandType::enable, CommandType::release_control}) {
     const CommandAck a = command_from(h, kStranger, t, {}, true);
     EXPECT_FALSE(a.accepted) << to_string(t);
     EXPECT_EQ(a.reason, Reason::foreign_writer) << to_string(t);
@@ -116,7 +116,7 @@ TEST(Ownership, ALostControllerIsReleasedForTheNextStation) {
   Harness h(sherline());
   stream_with(h, 7, 30, [](int, const MachinePoint&) {});
   h.run_for(0.2);
-  EXPECT_FALSE(command_from(h, kStranger, CommandType::feed_hold).accepted);
+  EXPECT_FALSE(command_from(h, kStranger, CommandType::resume).accepted);
   h.inbox().on_peer_alive(false, h.now());
   h.run_for(1.0);
   EXPECT_EQ(h.core().state(), MachineState::hold);
@@ -128,7 +128,8 @@ TEST(Ownership, ALostControllerIsReleasedForTheNextStation) {
   h.inbox().on_setpoint(sp_at(kStranger, 8, 1, here), h.now());
   h.tick();
   EXPECT_EQ(h.core().state(), MachineState::running);
-  EXPECT_FALSE(command_from(h, kStationCommands, CommandType::feed_hold).accepted);
+  EXPECT_FALSE(command_from(h, kStationCommands, CommandType::disable).accepted);
+  EXPECT_EQ(h.core().status().controller_id, controller_id(kStranger));
 }
 
 TEST(Ownership, AStreamsLatePointsCannotReopenItAfterAHold) {
@@ -177,6 +178,47 @@ TEST(Ownership, ATakeOverHoldsTheMachineAndTheNewControllerStartsWhereItRests) {
   EXPECT_EQ(h.core().state(), MachineState::running);
   EXPECT_EQ(h.core().status().session_id, 9u);
   EXPECT_EQ(h.rejected(Reason::jump_at_stream_start), 0u);
+}
+
+TEST(Ownership, AnyoneMayFeedHoldButOnlyTheControllerResumes) {
+  Harness h(sherline());
+  stream_with(h, 7, 30, [](int, const MachinePoint&) {});
+  ASSERT_EQ(h.core().state(), MachineState::running);
+  // A hold only stops the machine, like an e-stop: obeyed from a stranger.
+  const CommandAck hold = command_from(h, kStranger, CommandType::feed_hold);
+  EXPECT_TRUE(hold.accepted);
+  EXPECT_EQ(hold.state_after, MachineState::hold);
+  EXPECT_EQ(h.core().status().reason, Reason::feed_hold);
+  EXPECT_EQ(h.rejected(Reason::foreign_writer), 0u);
+  // It does not make the stranger the controller.
+  EXPECT_EQ(h.core().status().controller_id, controller_id(kStation));
+  h.run_for(0.5);
+  ASSERT_TRUE(h.core().status().at_rest);
+  // Resuming moves the machine again: only the controller may.
+  const CommandAck r = command_from(h, kStranger, CommandType::resume);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.reason, Reason::foreign_writer);
+  EXPECT_EQ(h.core().state(), MachineState::hold);
+  EXPECT_FALSE(command_from(h, kStranger, CommandType::reset).accepted);
+  EXPECT_TRUE(command_from(h, kStationCommands, CommandType::resume).accepted);
+  EXPECT_EQ(h.core().state(), MachineState::ready);
+}
+
+TEST(Ownership, AHoldOnAFreeMachineLeavesItFree) {
+  Harness h(sherline());
+  // Enabled and homed by the station, which then hands the machine back.
+  ASSERT_TRUE(command_from(h, kStationCommands, CommandType::enable).accepted);
+  ASSERT_TRUE(command_from(h, kStationCommands, CommandType::home, kHome).accepted);
+  ASSERT_TRUE(command_from(h, kStationCommands, CommandType::release_control).accepted);
+  ASSERT_EQ(h.core().status().controller_id, 0u);
+  EXPECT_TRUE(command_from(h, kStranger, CommandType::feed_hold).accepted);
+  EXPECT_EQ(h.core().status().controller_id, 0u) << "a hold claims nothing";
+  EXPECT_TRUE(command_from(h, kStranger, CommandType::estop).accepted);
+  EXPECT_EQ(h.core().status().controller_id, 0u) << "nor does an e-stop";
+  // The first to reset a free machine controls it.
+  EXPECT_TRUE(command_from(h, kStationCommands, CommandType::reset).accepted);
+  EXPECT_EQ(h.core().status().controller_id, controller_id(kStation));
+  EXPECT_FALSE(command_from(h, kStranger, CommandType::enable).accepted);
 }
 
 TEST(Ownership, ReleasingControlHoldsAndFreesTheMachine) {

@@ -346,18 +346,20 @@ void MachineCore::enter_stop_state(MachineState s, Reason r, MonoTime now) noexc
 
 void MachineCore::handle_command(const Command& cmd, MonoTime now) noexcept {
   CommandAck ack;
-  // An e-stop is obeyed from any participant that may write commands, as a
-  // plant's e-stop buttons are chained; everything else only from the
-  // controlling participant, or from the first to command a free machine.
-  const bool anyone = cmd.type == CommandType::estop || cmd.type == CommandType::take_control;
+  // E-stop and feed hold only stop the machine: they are obeyed from any
+  // participant that may write commands, as a plant's stop buttons are
+  // chained, and neither makes its sender the controller. Everything else
+  // only from the controlling participant, or from the first to command a
+  // free machine.
+  const bool stops = cmd.type == CommandType::estop || cmd.type == CommandType::feed_hold;
+  const bool anyone = stops || cmd.type == CommandType::take_control;
   if (!anyone && has_controller_ && !cmd.origin.same_participant(controller_) && cmd.machine_id == cfg_.machine_id) {
     count_refusal(Reason::foreign_writer);
     ack.accepted = false;
     ack.reason = Reason::foreign_writer;
   } else {
     ack = apply_command(cmd, now);
-    if (ack.accepted && !has_controller_ && cmd.type != CommandType::estop &&
-        cmd.type != CommandType::release_control) {
+    if (ack.accepted && !has_controller_ && !stops && cmd.type != CommandType::release_control) {
       bind_controller(cmd.origin);
     }
   }
