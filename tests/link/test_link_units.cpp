@@ -437,6 +437,7 @@ TEST(LinkConvert, StatusRoundTripsEveryField) {
   st.playout_depth = 12;
   st.playout_latency_s = 0.25;
   st.max_tracking_error_mm = 0.0125;
+  st.link_round_trip_ms = 0.375;
   st.spindle_rpm = 2800;
   st.spindle_on = true;
   st.coolant_on = true;
@@ -462,6 +463,7 @@ TEST(LinkConvert, StatusRoundTripsEveryField) {
   EXPECT_EQ(back.playout_depth, 12u);
   EXPECT_EQ(back.playout_latency_s, 0.25);
   EXPECT_EQ(back.max_tracking_error_mm, 0.0125);
+  EXPECT_EQ(back.link_round_trip_ms, 0.375);
   EXPECT_EQ(back.spindle_rpm, 2800);
   EXPECT_TRUE(back.spindle_on);
   EXPECT_TRUE(back.coolant_on);
@@ -474,6 +476,11 @@ TEST(LinkConvert, StatusRoundTripsEveryField) {
   w.reason(static_cast<std::uint8_t>(kReasonCount));
   EXPECT_EQ(from_wire(w, 7, back), WireError::bad_enum);
   w.reason(0);
+  w.link_round_trip_ms(-1.0);
+  EXPECT_EQ(from_wire(w, 7, back), WireError::negative_value);
+  w.link_round_trip_ms(std::numeric_limits<double>::infinity());
+  EXPECT_EQ(from_wire(w, 7, back), WireError::non_finite);
+  w.link_round_trip_ms(0.375);
   w.table_p_M().y(std::numeric_limits<double>::quiet_NaN());
   EXPECT_EQ(from_wire(w, 7, back), WireError::non_finite);
 }

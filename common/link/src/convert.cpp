@@ -114,6 +114,7 @@ void to_wire(const MachineStatus& st, telemill_idl::MachineStatusWire& out) {
   out.playout_depth(st.playout_depth);
   out.playout_latency_s(st.playout_latency_s);
   out.max_tracking_error_mm(st.max_tracking_error_mm);
+  out.link_round_trip_ms(st.link_round_trip_ms);
   out.spindle_rpm(st.spindle_rpm);
   out.spindle_on(st.spindle_on);
   out.coolant_on(st.coolant_on);
@@ -135,10 +136,11 @@ WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t exp
   if (in.machine_id() != expected_machine_id) return WireError::wrong_machine;
   if (!valid_state(in.state()) || !valid_reason(in.reason())) return WireError::bad_enum;
   if (!finite(in.table_p_M()) || !finite(in.motor_p_M()) || !finite(in.path_p_M()) || !finite(in.playout_latency_s()) ||
-      !finite(in.max_tracking_error_mm()) || !finite(in.spindle_rpm())) {
+      !finite(in.max_tracking_error_mm()) || !finite(in.link_round_trip_ms()) || !finite(in.spindle_rpm())) {
     return WireError::non_finite;
   }
-  if (in.playout_latency_s() < 0.0 || in.max_tracking_error_mm() < 0.0 || in.spindle_rpm() < 0.0) {
+  if (in.playout_latency_s() < 0.0 || in.max_tracking_error_mm() < 0.0 || in.link_round_trip_ms() < 0.0 ||
+      in.spindle_rpm() < 0.0) {
     return WireError::negative_value;
   }
   MachineStatus st;
@@ -156,6 +158,7 @@ WireError from_wire(const telemill_idl::MachineStatusWire& in, std::uint32_t exp
   st.playout_depth = in.playout_depth();
   st.playout_latency_s = in.playout_latency_s();
   st.max_tracking_error_mm = in.max_tracking_error_mm();
+  st.link_round_trip_ms = in.link_round_trip_ms();
   st.spindle_rpm = in.spindle_rpm();
   st.spindle_on = in.spindle_on();
   st.coolant_on = in.coolant_on();

@@ -158,6 +158,32 @@ void ParticipantLog::on_participant_discovery(dds::DomainParticipant*,
 // ---- DomainSession ----
 
 DomainSession::DomainSession(const LinkOptions& o, const std::string& default_name) {
+  create(o, default_name, {partition_name(o.machine_id)});
+  // One partition per machine id: endpoints of other machines on the same
+  // domain never match, so neither data nor liveliness can cross over.
+  dds::PublisherQos pubq = dds::PUBLISHER_QOS_DEFAULT;
+  pubq.partition().push_back(partition_name(o.machine_id).c_str());
+  publisher_ = PublisherPtr(participant_->create_publisher(pubq), PublisherDeleter{participant_.get()});
+  if (!publisher_) fail("cannot create the publisher");
+  subscriber_ = make_subscriber(partition_name(o.machine_id));
+}
+
+DomainSession::DomainSession(const LinkOptions& o, const std::string& default_name,
+                             const std::vector<std::string>& partitions) {
+  if (partitions.empty()) throw std::invalid_argument("link: an endpoint spanning machines needs a partition");
+  create(o, default_name, partitions);
+}
+
+SubscriberPtr DomainSession::make_subscriber(const std::string& partition) {
+  dds::SubscriberQos subq = dds::SUBSCRIBER_QOS_DEFAULT;
+  subq.partition().push_back(partition.c_str());
+  SubscriberPtr s(participant_->create_subscriber(subq), SubscriberDeleter{participant_.get()});
+  if (!s) fail("cannot create the subscriber in partition " + partition);
+  return s;
+}
+
+void DomainSession::create(const LinkOptions& o, const std::string& default_name,
+                           const std::vector<std::string>& partitions) {
   o.validate();
   qos_file_ = resolve_qos_file(o);
   auto* factory = dds::DomainParticipantFactory::get_instance();
@@ -193,7 +219,7 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
     pqos.transport().user_transports.push_back(low);
   }
 
-  const bool secured = apply_security(o, pqos);
+  const bool secured = apply_security(o, partitions, pqos);
 
   participant_log_ = std::make_unique<ParticipantLog>(name);
   participant_ = ParticipantPtr(factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pqos,
@@ -202,25 +228,16 @@ DomainSession::DomainSession(const LinkOptions& o, const std::string& default_na
     fail("cannot create the DDS participant on domain " + std::to_string(o.domain_id) +
          (secured ? ": " + secured_creation_hint(security_files_) : std::string()));
   }
-
-  // One partition per machine id: endpoints of other machines on the same
-  // domain never match, so neither data nor liveliness can cross over.
-  dds::PublisherQos pubq = dds::PUBLISHER_QOS_DEFAULT;
-  pubq.partition().push_back(partition_name(o.machine_id).c_str());
-  publisher_ = PublisherPtr(participant_->create_publisher(pubq), PublisherDeleter{participant_.get()});
-  if (!publisher_) fail("cannot create the publisher");
-  dds::SubscriberQos subq = dds::SUBSCRIBER_QOS_DEFAULT;
-  subq.partition().push_back(partition_name(o.machine_id).c_str());
-  subscriber_ = SubscriberPtr(participant_->create_subscriber(subq), SubscriberDeleter{participant_.get()});
-  if (!subscriber_) fail("cannot create the subscriber");
 }
 
 // ---- security ----
-bool DomainSession::apply_security(const LinkOptions& o, dds::DomainParticipantQos& pqos) {
+bool DomainSession::apply_security(const LinkOptions& o, const std::vector<std::string>& partitions,
+                                   dds::DomainParticipantQos& pqos) {
   if (!o.secured()) return false;
-  partition_ = partition_name(o.machine_id);
+  partition_.clear();
+  for (const auto& p : partitions) partition_ += (partition_.empty() ? "" : ", ") + p;
   security_files_ = resolve_security_files(o.security);
-  check_security_files(security_files_, o.domain_id, o.machine_id);
+  check_security_files(security_files_, o.domain_id, partitions);
   for (const auto& [key, value] : security_properties(security_files_)) {
     pqos.properties().properties().emplace_back(key, value);
   }
@@ -260,6 +277,7 @@ TopicPtr DomainSession::make_topic(const char* topic_name, const char* type_name
 
 WriterPtr DomainSession::make_writer(dds::Topic* topic, const char* profile, dds::DataWriterListener* listener,
                                      const dds::StatusMask& mask) {
+  if (!publisher_) fail("this endpoint spans machines and publishes nothing");
   dds::DataWriterQos q;
   if (publisher_->get_datawriter_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
     fail(std::string("no data_writer profile '") + profile + "'");
@@ -274,16 +292,22 @@ WriterPtr DomainSession::make_writer(dds::Topic* topic, const char* profile, dds
 
 ReaderPtr DomainSession::make_reader(dds::Topic* topic, const char* profile, dds::DataReaderListener* listener,
                                      const dds::StatusMask& mask) {
+  if (!subscriber_) fail("this endpoint spans machines: make a reader in one of its subscribers");
+  return make_reader(*subscriber_, topic, profile, listener, mask);
+}
+
+ReaderPtr DomainSession::make_reader(dds::Subscriber& subscriber, dds::Topic* topic, const char* profile,
+                                     dds::DataReaderListener* listener, const dds::StatusMask& mask) {
   dds::DataReaderQos q;
-  if (subscriber_->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+  if (subscriber.get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
     fail(std::string("no data_reader profile '") + profile + "'");
   }
-  dds::DataReader* r = subscriber_->create_datareader(topic, q, listener, mask);
+  dds::DataReader* r = subscriber.create_datareader(topic, q, listener, mask);
   if (r == nullptr) {
     fail(std::string("cannot create the reader of profile '") + profile + "' (inconsistent QoS?" +
          permission_hint("subscribe", topic->get_name()) + ")");
   }
-  return ReaderPtr(r, ReaderDeleter{subscriber_.get()});
+  return ReaderPtr(r, ReaderDeleter{&subscriber});
 }
 
 std::chrono::nanoseconds DomainSession::reader_lease(const char* profile) const {
@@ -467,6 +491,19 @@ RoundTripStats PeerMonitor::round_trip() const {
   r.min_ms = ms(v.front());
   r.max_ms = ms(v.back());
   return r;
+}
+
+std::int64_t PeerMonitor::recent_round_trip_ns() const noexcept {
+  std::array<std::int64_t, kRecentRoundTrips> v{};
+  std::size_t n = 0;
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    n = static_cast<std::size_t>(std::min<std::uint64_t>(round_trip_count_, kRecentRoundTrips));
+    for (std::size_t i = 0; i < n; ++i) v[i] = round_trips_ns_[(round_trip_count_ - 1 - i) % kRoundTrips];
+  }
+  if (n == 0) return 0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.begin() + static_cast<std::ptrdiff_t>(n));
+  return v[n / 2];
 }
 
 void PeerMonitor::on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) {

@@ -3,6 +3,7 @@
 // RAII owners for every entity, profile loading, participant QoS with our
 // transports, and the heartbeat/peer-liveness machinery.
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -125,7 +126,13 @@ class WriterWatch final : public dds::DataWriterListener {
 // loaded profiles of one endpoint.
 class DomainSession {
  public:
+  // An endpoint of one machine: its publisher and subscriber are in the
+  // partition telemill/m<machine id>.
   DomainSession(const LinkOptions& o, const std::string& default_name);
+  // An endpoint that reads several machines: no publisher or subscriber of
+  // its own (make_subscriber() one per partition), and the credentials are
+  // checked against `partitions` instead of the machine id's.
+  DomainSession(const LinkOptions& o, const std::string& default_name, const std::vector<std::string>& partitions);
   ~DomainSession();
   DomainSession(const DomainSession&) = delete;
   DomainSession& operator=(const DomainSession&) = delete;
@@ -146,6 +153,10 @@ class DomainSession {
                         const dds::StatusMask& mask);
   ReaderPtr make_reader(dds::Topic* topic, const char* profile, dds::DataReaderListener* listener,
                         const dds::StatusMask& mask);
+  // A subscriber in one partition, and a reader in it (spanning endpoints).
+  SubscriberPtr make_subscriber(const std::string& partition);
+  ReaderPtr make_reader(dds::Subscriber& subscriber, dds::Topic* topic, const char* profile,
+                        dds::DataReaderListener* listener, const dds::StatusMask& mask);
   // Liveliness lease of a reader profile (for validating the heartbeat period).
   std::chrono::nanoseconds reader_lease(const char* profile) const;
 
@@ -158,11 +169,13 @@ class DomainSession {
   [[noreturn]] void fail(const std::string& what) const;
 
  private:
+  void create(const LinkOptions& o, const std::string& default_name, const std::vector<std::string>& partitions);
   std::string qos_file_;
   // ---- security ----
-  // Checks the credentials (naming any problem) and sets the plugin
-  // properties; false when the link runs unsecured.
-  bool apply_security(const LinkOptions& o, dds::DomainParticipantQos& pqos);
+  // Checks the credentials against the partitions (naming any problem) and
+  // sets the plugin properties; false when the link runs unsecured.
+  bool apply_security(const LinkOptions& o, const std::vector<std::string>& partitions,
+                      dds::DomainParticipantQos& pqos);
   // What to add to an entity-creation error when the link is secured.
   std::string permission_hint(const char* action, const std::string& topic) const;
   SecurityFiles security_files_;
@@ -211,6 +224,10 @@ class PeerMonitor final : public dds::DataReaderListener {
   bool wait_alive(std::chrono::nanoseconds timeout) const;
   // The heartbeat ping so far (not for a real-time loop: it sorts a copy).
   RoundTripStats round_trip() const;
+  // Median of the newest kRecentRoundTrips echoes, 0 before the first; no
+  // allocation (the machine's publisher thread puts it in each status).
+  std::int64_t recent_round_trip_ns() const noexcept;
+  static constexpr std::size_t kRecentRoundTrips = 16;
 
   void on_data_available(dds::DataReader* reader) override;
   void on_liveliness_changed(dds::DataReader* reader, const dds::LivelinessChangedStatus& s) override;

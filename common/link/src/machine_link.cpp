@@ -170,6 +170,7 @@ struct MachineLink::Impl {
       bool have = false;
       while (statuses.try_pop(st)) have = true;
       if (have) {
+        st.link_round_trip_ms = monitor.alive() ? static_cast<double>(monitor.recent_round_trip_ns()) * 1e-6 : 0.0;
         to_wire(st, status_wire);
         if (status_writer->write(&status_wire)) LinkCounters::inc(counters.status_sent);
       }

@@ -175,6 +175,10 @@ struct MachineStatus {
   std::uint32_t playout_depth{0};
   double playout_latency_s{0.0};
   double max_tracking_error_mm{0.0};
+  // Filled by the machine's link, not the core: its heartbeat round trip to
+  // the stations (median of the newest echoes, machine clock alone), 0 when
+  // no station is alive. Needs no agreement between the hosts' clocks.
+  double link_round_trip_ms{0.0};
   double spindle_rpm{0.0};
   bool spindle_on{false};
   bool coolant_on{false};
