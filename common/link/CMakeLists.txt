@@ -11,6 +11,7 @@ add_library(telemill_link
   src/station_link.cpp
   src/machine_link.cpp
   src/security.cpp
+  src/fleet_observer.cpp
 )
 add_library(telemill::link ALIAS telemill_link)
 target_include_directories(telemill_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -9,6 +9,7 @@
 #include <openssl/x509_vfy.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -215,7 +216,31 @@ SecurityFiles resolve_security_files(const SecurityOptions& o) {
   return f;
 }
 
-void check_security_files(const SecurityFiles& f, int domain_id, std::uint32_t machine_id) {
+namespace {
+
+// The <grant> of the permissions document `perm` that names the certificate's subject.
+std::string_view grant_of(const SecurityFiles& f, const std::string& perm) {
+  const std::string subject = certificate_subject(f.certificate);
+  std::string_view grant;
+  std::vector<std::string> subjects;
+  for (auto g : grants(perm)) {
+    for (auto s : elements(g, "subject_name")) {
+      subjects.push_back(trim(s));
+      if (trim(s) == subject) grant = g;
+    }
+  }
+  if (grant.empty()) {
+    std::string seen;
+    for (const auto& s : subjects) seen += (seen.empty() ? "'" : ", '") + s + "'";
+    fail(f.permissions, "subject mismatch: no grant for the certificate's subject '" + subject +
+                            "' (RFC 2253 order); the grants name " + (seen.empty() ? "no subject" : seen));
+  }
+  return grant;
+}
+
+}  // namespace
+
+void check_security_files(const SecurityFiles& f, int domain_id, const std::vector<std::string>& partitions) {
   check_readable(f.identity_ca, "identity CA certificate");
   check_readable(f.certificate, "identity certificate");
   check_readable(f.private_key, "private key");
@@ -271,42 +296,52 @@ void check_security_files(const SecurityFiles& f, int domain_id, std::uint32_t m
     fail(f.governance, "no domain rule covers domain " + std::to_string(domain_id));
   }
   const std::string perm = verified_content(f.permissions, f.permissions_ca, "permissions");
-  const std::string subject = certificate_subject(f.certificate);
-  std::string_view grant;
-  std::vector<std::string> subjects;
-  for (auto g : grants(perm)) {
-    for (auto s : elements(g, "subject_name")) {
-      subjects.push_back(trim(s));
-      if (trim(s) == subject) grant = g;
-    }
-  }
-  if (grant.empty()) {
-    std::string seen;
-    for (const auto& s : subjects) seen += (seen.empty() ? "'" : ", '") + s + "'";
-    fail(f.permissions, "subject mismatch: no grant for the certificate's subject '" + subject +
-                            "' (RFC 2253 order); the grants name " + (seen.empty() ? "no subject" : seen));
-  }
+  const std::string_view grant = grant_of(f, perm);
   const std::time_t now = std::time(nullptr);
   for (auto v : elements(grant, "validity")) {
     const auto nb = elements(v, "not_before"), na = elements(v, "not_after");
     if (!nb.empty() && now < utc_time(trim(nb[0]), f.permissions)) fail(f.permissions, "the grant is not valid yet");
     if (!na.empty() && now > utc_time(trim(na[0]), f.permissions)) fail(f.permissions, "the grant has expired");
   }
-  const std::string partition = "telemill/m" + std::to_string(machine_id);
-  bool domain_ok = false, partition_ok = false;
-  for (auto rule : elements(grant, "allow_rule")) {
-    if (!domain_allowed(rule, domain_id)) continue;
-    domain_ok = true;
-    for (auto p : elements(rule, "partition")) {
-      if (fnmatch(trim(p).c_str(), partition.c_str(), 0) == 0) partition_ok = true;
+  bool domain_ok = false;
+  for (auto rule : elements(grant, "allow_rule")) domain_ok = domain_ok || domain_allowed(rule, domain_id);
+  if (!domain_ok) fail(f.permissions, "missing grant: no allow rule for domain " + std::to_string(domain_id));
+  for (const auto& partition : partitions) {
+    bool partition_ok = false;
+    for (auto rule : elements(grant, "allow_rule")) {
+      if (!domain_allowed(rule, domain_id)) continue;
+      for (auto p : elements(rule, "partition")) {
+        if (fnmatch(trim(p).c_str(), partition.c_str(), 0) == 0) partition_ok = true;
+      }
+    }
+    if (!partition_ok) {
+      const std::string id = partition.rfind("telemill/m", 0) == 0 ? partition.substr(10) : std::string();
+      fail(f.permissions, "missing grant for this partition: no allow rule names " + partition +
+                              (id.empty() ? std::string() : " (machine id " + id + ")"));
     }
   }
-  if (!domain_ok) fail(f.permissions, "missing grant: no allow rule for domain " + std::to_string(domain_id));
-  if (!partition_ok) {
-    fail(f.permissions, "missing grant for this partition: no allow rule names " + partition + " (machine id " +
-                            std::to_string(machine_id) + ")");
-  }
 }
+
+void check_security_files(const SecurityFiles& f, int domain_id, std::uint32_t machine_id) {
+  check_security_files(f, domain_id, std::vector<std::string>{"telemill/m" + std::to_string(machine_id)});
+}
+
+std::vector<std::string> granted_subscribe_partitions(const SecurityFiles& f, int domain_id) {
+  const std::string perm = verified_content(f.permissions, f.permissions_ca, "permissions");
+  const std::string_view grant = grant_of(f, perm);
+  std::vector<std::string> out;
+  for (auto rule : elements(grant, "allow_rule")) {
+    if (!domain_allowed(rule, domain_id)) continue;
+    for (auto sub : elements(rule, "subscribe")) {
+      for (auto p : elements(sub, "partition")) {
+        std::string name = trim(p);
+        if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(std::move(name));
+      }
+    }
+  }
+  return out;
+}
+
 
 std::vector<std::pair<std::string, std::string>> security_properties(const SecurityFiles& f) {
   const std::string auth = "dds.sec.auth.builtin.PKI-DH.";

@@ -50,6 +50,16 @@ SecurityFiles resolve_security_files(const SecurityOptions& o);
 // other than the certificate's (RFC 2253), permissions not valid now, or no
 // grant for the partition telemill/m<machine_id> or the domain.
 void check_security_files(const SecurityFiles& f, int domain_id, std::uint32_t machine_id);
+// The same for an endpoint that spans machines: every one of `partitions`
+// must be granted.
+void check_security_files(const SecurityFiles& f, int domain_id, const std::vector<std::string>& partitions);
+
+// The partitions the grant of this identity lets it subscribe to on the
+// domain, as the permissions document names them (patterns included), in
+// document order without repeats. Throws like check_security_files when the
+// document is not signed by the permissions CA or has no grant for the
+// certificate's subject.
+std::vector<std::string> granted_subscribe_partitions(const SecurityFiles& f, int domain_id);
 
 // The participant properties that switch the three builtin plugins on.
 std::vector<std::pair<std::string, std::string>> security_properties(const SecurityFiles& f);
