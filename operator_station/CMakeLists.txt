@@ -50,3 +50,12 @@ add_library(telemill_station_setup apps/run_setup.cpp)
 target_include_directories(telemill_station_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 target_link_libraries(telemill_station_setup PUBLIC telemill::operator_station
   PRIVATE telemill::mesh telemill::options nlohmann_json::nlohmann_json)
+
+# telemill-ctl: list the machine sites on a domain, send one a command. The
+# parts without DDS are a library of their own so the tests can use them.
+add_library(telemill_ctl_parts ctl/args.cpp ctl/print.cpp)
+target_include_directories(telemill_ctl_parts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ctl)
+target_link_libraries(telemill_ctl_parts PUBLIC telemill::link PRIVATE telemill::options nlohmann_json::nlohmann_json)
+add_executable(telemill-ctl ctl/main.cpp ctl/inbox.cpp ctl/list.cpp ctl/send.cpp)
+target_link_libraries(telemill-ctl PRIVATE telemill_ctl_parts telemill::link telemill::options spdlog::spdlog
+  CLI11::CLI11)
