@@ -66,3 +66,15 @@ telemill_add_gtest(test_integration_two_hosts
   SERIAL)
 target_compile_definitions(test_integration_two_hosts PRIVATE TELEMILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_integration_two_hosts telemill-demo machine_site operator_station)
+
+# telemill-ctl against real machine sites (and one operator station) over
+# secured DDS, credentials made by deploy/pki: serial like the other
+# multi-process runs.
+telemill_add_gtest(test_integration_ctl
+  SOURCES test_ctl.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS "integration;slow"
+  TIMEOUT 300
+  SERIAL)
+target_compile_definitions(test_integration_ctl PRIVATE TELEMILL_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+add_dependencies(test_integration_ctl telemill-ctl machine_site operator_station)

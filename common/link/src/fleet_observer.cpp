@@ -63,7 +63,11 @@ class StatusListener final : public dds::DataReaderListener {
 
 std::vector<std::string> fleet_partitions(const LinkOptions& o) {
   if (!o.secured()) return {kWildcard};
-  std::vector<std::string> parts = granted_subscribe_partitions(resolve_security_files(o.security), o.domain_id);
+  const SecurityFiles files = resolve_security_files(o.security);
+  // Every file and signature first, so that a missing identity is named as
+  // such; the partitions are then the grant's own.
+  check_security_files(files, o.domain_id, std::vector<std::string>{});
+  std::vector<std::string> parts = granted_subscribe_partitions(files, o.domain_id);
   if (parts.empty()) {
     throw std::runtime_error("link security: the permissions of identity '" + o.security.identity +
                              "' grant no partition to subscribe to on domain " + std::to_string(o.domain_id));
