@@ -22,7 +22,7 @@ struct UsageError : std::invalid_argument {
 };
 
 struct ListRequest {
-  std::chrono::nanoseconds wait{std::chrono::seconds(2)};
+  std::chrono::nanoseconds wait{std::chrono::seconds(3)};
   bool json{false};
 };
 

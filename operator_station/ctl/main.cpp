@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
 
   auto* list = app.add_subcommand("list", "every machine site on the domain: state, owner, latency");
   list->fallthrough();
-  std::string wait = "2s";
+  std::string wait = "3s";
   bool json = false;
   list->add_option("--wait", wait, "how long to listen (discovery, a secured handshake, a status)")
       ->capture_default_str();
