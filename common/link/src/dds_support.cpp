@@ -502,7 +502,8 @@ std::int64_t PeerMonitor::recent_round_trip_ns() const noexcept {
     for (std::size_t i = 0; i < n; ++i) v[i] = round_trips_ns_[(round_trip_count_ - 1 - i) % kRoundTrips];
   }
   if (n == 0) return 0;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.begin() + static_cast<std::ptrdiff_t>(n));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                   v.begin() + static_cast<std::ptrdiff_t>(n));
   return v[n / 2];
 }
 

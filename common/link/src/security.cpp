@@ -342,7 +342,6 @@ std::vector<std::string> granted_subscribe_partitions(const SecurityFiles& f, in
   return out;
 }
 
-
 std::vector<std::pair<std::string, std::string>> security_properties(const SecurityFiles& f) {
   const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
   const std::string access = "dds.sec.access.builtin.Access-Permissions.";
