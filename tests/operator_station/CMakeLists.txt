@@ -22,3 +22,5 @@ target_compile_definitions(test_os_determinism PRIVATE TELEMILL_OS_TEST_TMP="${C
 target_compile_definitions(test_os_faults PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 target_compile_definitions(test_os_alloc PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 target_compile_definitions(test_os_plot PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+# telemill-ctl's parsing and printing (no DDS).
+telemill_add_gtest(test_ctl_parts SOURCES test_ctl_parts.cpp LIBS telemill_ctl_parts LABELS operator_station)
