@@ -53,7 +53,13 @@ int main(int argc, char** argv) {
   send->add_option("--at", at, "home: the position the machine is at, X,Y,Z in mm, machine space");
   send->add_option("--timeout", timeout, "wait this long for the machine and then for the ack")->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // Help is not an error; every bad command line exits 2, as bad values do.
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
   spdlog::set_level(spdlog::level::from_str(log_level));
 
   link::LinkOptions lo;

@@ -156,6 +156,9 @@ TEST_F(Ctl, BadInputIsNamed) {
   r = run(c + " --insecure send 0 enable");
   EXPECT_EQ(r.rc, 2) << r.out;
   EXPECT_NE(r.out.find("machine id '0'"), std::string::npos) << r.out;
+  r = run(c + " --insecure send 1");
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_NE(r.out.find("command is required"), std::string::npos) << r.out;
   r = run(c + " --insecure send 1 home");
   EXPECT_EQ(r.rc, 2) << r.out;
   EXPECT_NE(r.out.find("home needs the position"), std::string::npos) << r.out;
