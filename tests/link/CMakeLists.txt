@@ -8,7 +8,7 @@ add_executable(telemill_link_intruder intruder.cpp)
 target_link_libraries(telemill_link_intruder PRIVATE telemill::link CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)
 
 telemill_add_gtest(test_link_units
-  SOURCES test_link_units.cpp test_link_discovery.cpp
+  SOURCES test_link_units.cpp test_link_impairment_model.cpp test_link_convert.cpp test_link_discovery.cpp
   LIBS telemill::link CLI11::CLI11
   LABELS link
   TIMEOUT 120)
@@ -20,7 +20,7 @@ telemill_add_gtest(test_link_alloc
   TIMEOUT 120)
 
 telemill_add_gtest(test_link_dds
-  SOURCES test_link_dds.cpp
+  SOURCES test_link_dds.cpp test_link_foreign.cpp
   LIBS telemill::link
   LABELS link
   TIMEOUT 120)
