@@ -214,6 +214,9 @@ Summary merge(const SummaryInputs& in) {
                {"setpoints_duplicate", u64(ma, "link.duplicates")},
                {"samples_far_ahead", u64(ma, "link.samples_far_ahead")},
                {"samples_invalid", u64(ma, "link.samples_invalid")},
+               // Another machine's setpoints or commands handed to the station's link: wiring errors.
+               {"setpoints_refused_at_station", u64(st, "dds.setpoints_refused_local")},
+               {"commands_refused_at_station", u64(st, "dds.commands_refused_local")},
                {"latency_ms",
                 {{"count", u64(ma, "link.latency_ms.count")},
                  {"p50", num(ma, "link.latency_ms.p50")},
@@ -313,6 +316,12 @@ Summary merge(const SummaryInputs& in) {
             " machine hold(s) neither recovered nor explained (last: " + text(ma, "reason") + ")");
   }
   if (s["machine"]["steps_lost"].get<std::uint64_t>() > 0) problem("steps lost");
+  for (const char* what : {"setpoints", "commands"}) {
+    const std::uint64_t n = u64(s, "link." + std::string(what) + "_refused_at_station");
+    if (n > 0) {
+      problem("the station's link refused " + std::to_string(n) + " " + what + " for another machine (a wiring error)");
+    }
+  }
   for (const char* v : {"stencil_violations", "envelope_violations", "limit_violations"}) {
     if (s["machine"][v].get<std::uint64_t>() > 0) problem(std::string(v));
   }

@@ -97,6 +97,26 @@ TEST_F(Verdict, ANothingExecutedRunFails) {
   EXPECT_NE(s.human.find("machine executed 0 of 600"), std::string::npos) << s.human;
 }
 
+// Another machine's setpoints or commands at the station's link are wiring
+// errors: carried into the summary apart, each failing the run.
+TEST_F(Verdict, RefusalsAtTheStationAreCountedApartAndFail) {
+  station_["dds"] = {{"setpoints_refused_local", 0}, {"commands_refused_local", 2}};
+  Summary s = run();
+  EXPECT_FALSE(s.ok);
+  json j = parsed(s);
+  EXPECT_EQ(j["link"]["commands_refused_at_station"].get<std::uint64_t>(), 2u);
+  EXPECT_EQ(j["link"]["setpoints_refused_at_station"].get<std::uint64_t>(), 0u);
+  EXPECT_NE(s.human.find("refused 2 commands for another machine"), std::string::npos) << s.human;
+  EXPECT_EQ(s.human.find("setpoints for another machine"), std::string::npos) << s.human;
+  station_["dds"] = {{"setpoints_refused_local", 3}, {"commands_refused_local", 0}};
+  s = run();
+  EXPECT_FALSE(s.ok);
+  j = parsed(s);
+  EXPECT_EQ(j["link"]["setpoints_refused_at_station"].get<std::uint64_t>(), 3u);
+  EXPECT_EQ(j["link"]["commands_refused_at_station"].get<std::uint64_t>(), 0u);
+  EXPECT_NE(s.human.find("refused 3 setpoints for another machine"), std::string::npos) << s.human;
+}
+
 // Setpoints sent into a declared stall are counted apart; the rest must be
 // executed. The same run without the stall declared fails.
 TEST_F(Verdict, SetpointsSentIntoADeclaredStallAreCountedApart) {

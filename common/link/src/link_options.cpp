@@ -146,6 +146,7 @@ LinkStats LinkCounters::snapshot(std::uint64_t payloads_refused) const noexcept 
   s.setpoints_sent = g(setpoints_sent);
   s.setpoints_dropped_local = g(setpoints_dropped_local);
   s.setpoints_refused_local = g(setpoints_refused_local);
+  s.commands_refused_local = g(commands_refused_local);
   s.batches_repeated = g(batches_repeated);
   s.commands_sent = g(commands_sent);
   s.commands_unmatched = g(commands_unmatched);

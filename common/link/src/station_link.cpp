@@ -184,7 +184,7 @@ void StationLink::repeat_last_batch() noexcept {
 
 void StationLink::send_command(const Command& cmd) noexcept {
   if (cmd.machine_id != impl_->opts.machine_id) {
-    LinkCounters::inc(impl_->counters.setpoints_refused_local);
+    LinkCounters::inc(impl_->counters.commands_refused_local);
     spdlog::warn("link: command {} for machine {} refused by the link of machine {}", cmd.command_id, cmd.machine_id,
                  impl_->opts.machine_id);
     return;

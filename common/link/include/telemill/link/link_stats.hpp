@@ -12,6 +12,7 @@ struct LinkStats {
   std::uint64_t setpoints_sent{0};           // handed to DDS in a sample
   std::uint64_t setpoints_dropped_local{0};  // send_setpoint found the hand-off queue full
   std::uint64_t setpoints_refused_local{0};  // send_setpoint got another machine's setpoint
+  std::uint64_t commands_refused_local{0};   // send_command got another machine's command
   std::uint64_t batches_repeated{0};         // the last sample written again (repeat_last_batch)
   std::uint64_t commands_sent{0};
   std::uint64_t commands_unmatched{0};  // sent while no machine site was matched (lost)
@@ -53,11 +54,11 @@ struct RoundTripStats {
 // The live counters behind LinkStats.
 struct LinkCounters {
   std::atomic<std::uint64_t> setpoints_sent{0}, setpoints_dropped_local{0}, setpoints_refused_local{0},
-      batches_repeated{0}, commands_sent{0}, commands_unmatched{0}, status_received{0}, acks_received{0},
-      batches_received{0}, setpoints_delivered{0}, setpoints_recovered{0}, setpoints_duplicate{0}, setpoints_missing{0},
-      samples_far_ahead{0}, status_sent{0}, status_dropped_local{0}, acks_sent{0}, acks_dropped_local{0},
-      commands_received{0}, samples_invalid{0}, samples_wrong_machine{0}, heartbeats_sent{0}, heartbeats_received{0},
-      heartbeat_deadline_missed{0}, peer_lost{0}, peer_stale{0}, peer_restarts{0};
+      commands_refused_local{0}, batches_repeated{0}, commands_sent{0}, commands_unmatched{0}, status_received{0},
+      acks_received{0}, batches_received{0}, setpoints_delivered{0}, setpoints_recovered{0}, setpoints_duplicate{0},
+      setpoints_missing{0}, samples_far_ahead{0}, status_sent{0}, status_dropped_local{0}, acks_sent{0},
+      acks_dropped_local{0}, commands_received{0}, samples_invalid{0}, samples_wrong_machine{0}, heartbeats_sent{0},
+      heartbeats_received{0}, heartbeat_deadline_missed{0}, peer_lost{0}, peer_stale{0}, peer_restarts{0};
 
   // Saturating: a counter fed by what a peer sends stops at the maximum
   // rather than wrapping to a small number.
