@@ -23,7 +23,7 @@ TEST(CoreProfile, SherlineMatchesThesisTable41) {
   const double travel[3] = {220.0, 120.0, 160.0};
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_DOUBLE_EQ(p.axis[i].max_speed_mm_s, 1.4);
-    EXPECT_DOUBLE_EQ(p.axis[i].steps_per_mm, 640.0);
+    EXPECT_DOUBLE_EQ(p.axis[i].steps_per_mm, 16000.0 / 25.4);  // 16,000 steps/in; the table rounds to 640
     EXPECT_DOUBLE_EQ(p.axis[i].backlash_mm, backlash[i]);
     EXPECT_DOUBLE_EQ(p.axis[i].max_mm - p.axis[i].min_mm, envelope[i]);
     EXPECT_DOUBLE_EQ(p.axis[i].travel_mm, travel[i]);

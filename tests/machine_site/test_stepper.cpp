@@ -66,15 +66,42 @@ TEST(DriveConfig, BacklashDefaultsToTheProfile) {
 }
 
 TEST(DriveConfig, ErrorsNameFileAndKey) {
+  // A motor value given once under [motor] is named as written there.
   EXPECT_EQ(error_of(replace(kGood, "holding_torque_nm = 0.7", "holding_torque_nm = -1")),
-            "test.toml: axis.x.holding_torque_nm: must be > 0");
+            "test.toml: motor.holding_torque_nm: must be > 0");
   EXPECT_EQ(error_of(replace(kGood, "microsteps = 4", "microsteps = 3")),
-            "test.toml: axis.x.microsteps: must be a power of two in [1, 256]");
+            "test.toml: motor.microsteps: must be a power of two in [1, 256]");
+  EXPECT_EQ(error_of(replace(kGood, "microsteps = 4", "microsteps = 2.5")),
+            "test.toml: motor.microsteps: must be a positive integer");
+  // ... and one an axis overrides, under that axis.
+  EXPECT_EQ(error_of(replace(kGood, "[axis.y]\nlead_mm = 1.27", "[axis.y]\nholding_torque_nm = 0\nlead_mm = 1.27")),
+            "test.toml: axis.y.holding_torque_nm: must be > 0");
   EXPECT_EQ(error_of(replace(kGood, "[axis.y]\nlead_mm = 1.27\nmoving_mass_kg = 6.0\n", "[axis.y]\nlead_mm = 1.27\n")),
             "test.toml: axis.y.moving_mass_kg: missing (a number is required, here or in [motor])");
   EXPECT_NE(error_of(replace(kGood, "[axis.z]\nlead_mm = 1.27", "[axis.z]\nlead_mm = 2.0"))
-                .find("test.toml: axis.z.lead_mm: full_steps_per_rev*microsteps/lead_mm = 400 steps/mm"),
+                .find("test.toml: axis.z.lead_mm: motor.full_steps_per_rev x motor.microsteps / axis.z.lead_mm = "
+                      "200 x 4 / 2 = 400 steps/mm, but machine profile 'sherline-2001' says steps_per_mm = 629.921"),
             std::string::npos);
+  // The profile is the one figure of the step: a drive a rounding away from
+  // it (the table's 640 steps/mm) is refused, naming both and the distance.
+  MachineProfile rounded = sherline();
+  for (auto& a : rounded.axis) a.steps_per_mm = 640.0;
+  std::string rounded_error;
+  try {
+    parse_drive_config(kGood, "test.toml", rounded);
+  } catch (const DriveConfigError& e) {
+    rounded_error = e.what();
+  }
+  EXPECT_NE(rounded_error.find("= 629.921 steps/mm, but machine profile 'sherline-2001' says steps_per_mm = 640: "
+                               "2217.32 steps apart over the axis's 220 mm of travel"),
+            std::string::npos)
+      << rounded_error;
+  // Half a step over the travel is the bound: just inside it loads.
+  MachineProfile close = sherline();
+  close.axis[0].steps_per_mm = 16000.0 / 25.4 + 0.4 / close.axis[0].travel_mm;
+  EXPECT_NO_THROW(parse_drive_config(kGood, "test.toml", close));
+  close.axis[0].steps_per_mm = 16000.0 / 25.4 + 0.6 / close.axis[0].travel_mm;
+  EXPECT_THROW(parse_drive_config(kGood, "test.toml", close), DriveConfigError);
   EXPECT_EQ(error_of(replace(kGood, "friction_n = 30.0", "friction_n = 30.0\nfriction = 3")),
             "test.toml: axis.x.friction: unknown key");
   EXPECT_EQ(error_of(replace(kGood, "physics_rate_hz = 50000", "physics_rate_hz = 2000"))

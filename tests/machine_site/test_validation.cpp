@@ -216,7 +216,7 @@ TEST_F(Validation, JumpAtStreamStartIsRejectedAndTheSessionNeverRuns) {
 }
 
 TEST_F(Validation, WithinOneStepOfTheMachineStarts) {
-  send(sp(1, MachinePoint(10.0 + 0.9 / 640.0, 10.0, 10.0)));
+  send(sp(1, MachinePoint(10.0 + 0.9 / sherline().axis[0].steps_per_mm, 10.0, 10.0)));
   EXPECT_EQ(h->core().state(), MachineState::running);
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <map>
 #include <numbers>
 #include <sstream>
 
@@ -25,6 +26,23 @@ std::string fmt(double v) {
   return o.str();
 }
 
+// The key each value of one axis came from, as the user wrote it: a motor
+// value given once under [motor] is reported as motor.KEY, not axis.x.KEY.
+class KeyNames {
+ public:
+  explicit KeyNames(std::string axis_prefix) : prefix_(std::move(axis_prefix)) {}
+  void set(std::string_view key, std::string written) { written_[std::string(key)] = std::move(written); }
+  std::string operator()(std::string_view key) const {
+    const auto it = written_.find(std::string(key));
+    return it != written_.end() ? it->second : prefix_ + std::string(key);
+  }
+  const std::string& prefix() const { return prefix_; }
+
+ private:
+  std::string prefix_;
+  std::map<std::string, std::string> written_;
+};
+
 class Reader {
  public:
   explicit Reader(std::string source) : source_(std::move(source)) {}
@@ -42,14 +60,16 @@ class Reader {
   }
   // A number from `primary`, else from `fallback` (may be null), else error
   // (or `dflt` when given).
+  // `written`, if given, learns the key the value was read from.
   double number(const toml::table* primary, const toml::table* fallback, const std::string& prefix,
-                std::string_view key, const double* dflt = nullptr) const {
+                std::string_view key, const double* dflt = nullptr, KeyNames* written = nullptr) const {
     const toml::node* n = primary ? primary->get(key) : nullptr;
     std::string where = prefix + std::string(key);
-    if (n == nullptr && fallback != nullptr) {
+    if (n == nullptr && fallback != nullptr && fallback->get(key) != nullptr) {
       n = fallback->get(key);
       where = "motor." + std::string(key);
     }
+    if (written != nullptr) written->set(key, where);
     if (n == nullptr) {
       if (dflt) return *dflt;
       fail(prefix + std::string(key), "missing (a number is required, here or in [motor])");
@@ -73,46 +93,58 @@ void check(const Reader& r, bool ok, const std::string& key, const std::string& 
   if (!ok) r.fail(key, what);
 }
 
-void validate_axis(const Reader& r, const StepperAxisParams& a, const std::string& p, const AxisProfile& prof,
-                   double physics_rate_hz) {
+void validate_axis(const Reader& r, const StepperAxisParams& a, const KeyNames& key, const AxisProfile& prof,
+                   const std::string& profile_name, double physics_rate_hz) {
   check(r, a.full_steps_per_rev >= 4 && a.full_steps_per_rev % 4 == 0 && a.full_steps_per_rev <= 1000,
-        p + "full_steps_per_rev",
+        key("full_steps_per_rev"),
         "must be a multiple of 4 in [4, 1000] (hybrid steppers: 4 full steps per electrical period)");
-  check(r, a.microsteps >= 1 && a.microsteps <= 256 && (a.microsteps & (a.microsteps - 1)) == 0, p + "microsteps",
+  check(r, a.microsteps >= 1 && a.microsteps <= 256 && (a.microsteps & (a.microsteps - 1)) == 0, key("microsteps"),
         "must be a power of two in [1, 256]");
-  check(r, a.holding_torque_nm > 0.0, p + "holding_torque_nm", "must be > 0");
-  check(r, a.corner_speed_rev_s > 0.0, p + "corner_speed_rev_s", "must be > 0");
-  check(r, a.rotor_inertia_kg_m2 > 0.0, p + "rotor_inertia_kg_m2", "must be > 0");
-  check(r, a.slip_damping_nm_s_per_rad >= 0.0, p + "slip_damping_nm_s_per_rad", "must be >= 0");
-  check(r, a.viscous_damping_nm_s_per_rad >= 0.0, p + "viscous_damping_nm_s_per_rad", "must be >= 0");
-  check(r, a.lead_mm > 0.0, p + "lead_mm", "must be > 0");
-  check(r, a.moving_mass_kg > 0.0, p + "moving_mass_kg", "must be > 0");
-  check(r, a.friction_n >= 0.0, p + "friction_n", "must be >= 0");
-  check(r, a.screw_efficiency > 0.0 && a.screw_efficiency <= 1.0, p + "screw_efficiency", "must be in (0, 1]");
-  check(r, a.backlash_mm >= 0.0 && a.backlash_mm < a.lead_mm, p + "backlash_mm", "must be in [0, lead_mm)");
-  // The motor's step size must be the profile's: otherwise every move would
-  // be scaled wrongly. 2 % admits rounded table values (640 for 629.9).
+  check(r, a.holding_torque_nm > 0.0, key("holding_torque_nm"), "must be > 0");
+  check(r, a.corner_speed_rev_s > 0.0, key("corner_speed_rev_s"), "must be > 0");
+  check(r, a.rotor_inertia_kg_m2 > 0.0, key("rotor_inertia_kg_m2"), "must be > 0");
+  check(r, a.slip_damping_nm_s_per_rad >= 0.0, key("slip_damping_nm_s_per_rad"), "must be >= 0");
+  check(r, a.viscous_damping_nm_s_per_rad >= 0.0, key("viscous_damping_nm_s_per_rad"), "must be >= 0");
+  check(r, a.lead_mm > 0.0, key("lead_mm"), "must be > 0");
+  check(r, a.moving_mass_kg > 0.0, key("moving_mass_kg"), "must be > 0");
+  check(r, a.friction_n >= 0.0, key("friction_n"), "must be >= 0");
+  check(r, a.screw_efficiency > 0.0 && a.screw_efficiency <= 1.0, key("screw_efficiency"), "must be in (0, 1]");
+  check(r, a.backlash_mm >= 0.0 && a.backlash_mm < a.lead_mm, key("backlash_mm"), "must be in [0, lead_mm)");
+  // The machine profile's steps_per_mm is the one figure of the axis's
+  // resolution (the station's guard, the validator and the path monitor use
+  // it); the motor and screw must make exactly that step, or every move is
+  // scaled wrongly. Exactly means: apart by less than half a step over the
+  // axis's whole travel.
   const double spm = a.steps_per_mm();
-  check(r, std::fabs(spm - prof.steps_per_mm) <= 0.02 * prof.steps_per_mm, p + "lead_mm",
-        "full_steps_per_rev*microsteps/lead_mm = " + fmt(spm) + " steps/mm, but the machine profile says " +
-            fmt(prof.steps_per_mm));
+  const double apart_steps = std::fabs(spm - prof.steps_per_mm) * prof.travel_mm;
+  check(r, apart_steps < 0.5, key("lead_mm"),
+        key("full_steps_per_rev") + " x " + key("microsteps") + " / " + key("lead_mm") + " = " +
+            std::to_string(a.full_steps_per_rev) + " x " + std::to_string(a.microsteps) + " / " + fmt(a.lead_mm) +
+            " = " + fmt(spm) + " steps/mm, but machine profile '" + profile_name + "' says steps_per_mm = " +
+            fmt(prof.steps_per_mm) + ": " + fmt(apart_steps) + " steps apart over the axis's " + fmt(prof.travel_mm) +
+            " mm of travel (less than 0.5 needed); make the profile's steps_per_mm what the drive makes");
   // Explicit integration of the rotor is stable and accurate only when a
   // physics step is short against the rotor's natural period.
   const double n_r = a.full_steps_per_rev / 4.0;
   const double omega_n = std::sqrt(a.holding_torque_nm * n_r / a.rotor_inertia_kg_m2);
   check(r, omega_n / physics_rate_hz <= 0.2, "drive.physics_rate_hz",
-        "too low for " + p + "motor: natural frequency " + fmt(omega_n / (2.0 * std::numbers::pi)) +
+        "too low for " + key.prefix() + "motor: natural frequency " + fmt(omega_n / (2.0 * std::numbers::pi)) +
             " Hz needs >= " + fmt(omega_n / 0.2) + " Hz");
+}
+
+void validate_rate(const Reader& r, const SimDriveConfig& cfg) {
+  check(r, std::isfinite(cfg.physics_rate_hz) && cfg.physics_rate_hz >= 1000.0 && cfg.physics_rate_hz <= 1e7,
+        "drive.physics_rate_hz", "must be in [1e3, 1e7]");
 }
 
 }  // namespace
 
 void validate_drive_config(const SimDriveConfig& cfg, const MachineProfile& profile) {
   const Reader r(cfg.source.empty() ? std::string("<drive config>") : cfg.source);
-  check(r, std::isfinite(cfg.physics_rate_hz) && cfg.physics_rate_hz >= 1000.0 && cfg.physics_rate_hz <= 1e7,
-        "drive.physics_rate_hz", "must be in [1e3, 1e7]");
+  validate_rate(r, cfg);
   for (std::size_t i = 0; i < 3; ++i) {
-    validate_axis(r, cfg.axis[i], "axis." + std::string(kAxisNames[i]) + ".", profile.axis[i], cfg.physics_rate_hz);
+    const KeyNames key("axis." + std::string(kAxisNames[i]) + ".");
+    validate_axis(r, cfg.axis[i], key, profile.axis[i], profile.name, cfg.physics_rate_hz);
   }
 }
 
@@ -140,23 +172,25 @@ SimDriveConfig parse_drive_config(std::string_view toml_text, const std::string&
   const toml::table* axes = root["axis"].as_table();
   if (axes == nullptr) r.fail("axis", "missing (tables axis.x, axis.y, axis.z are required)");
   r.only(*axes, "axis.", {"x", "y", "z"});
+  std::array<KeyNames, 3> keys{KeyNames("axis.x."), KeyNames("axis.y."), KeyNames("axis.z.")};
   for (std::size_t i = 0; i < 3; ++i) {
     const std::string p = "axis." + std::string(kAxisNames[i]) + ".";
     const toml::table* t = (*axes)[kAxisNames[i]].as_table();
     if (t == nullptr) r.fail("axis." + std::string(kAxisNames[i]), "missing (a table is required)");
     r.only(*t, p, kMotorKeys, kMechKeys);
     StepperAxisParams& a = cfg.axis[i];
-    const double fs = r.number(t, motor, p, "full_steps_per_rev");
-    const double ms = r.number(t, motor, p, "microsteps");
-    check(r, fs == std::floor(fs) && fs > 0 && fs < 1e4, p + "full_steps_per_rev", "must be a positive integer");
-    check(r, ms == std::floor(ms) && ms > 0 && ms < 1e4, p + "microsteps", "must be a positive integer");
+    KeyNames& key = keys[i];
+    const double fs = r.number(t, motor, p, "full_steps_per_rev", nullptr, &key);
+    const double ms = r.number(t, motor, p, "microsteps", nullptr, &key);
+    check(r, fs == std::floor(fs) && fs > 0 && fs < 1e4, key("full_steps_per_rev"), "must be a positive integer");
+    check(r, ms == std::floor(ms) && ms > 0 && ms < 1e4, key("microsteps"), "must be a positive integer");
     a.full_steps_per_rev = static_cast<int>(fs);
     a.microsteps = static_cast<int>(ms);
-    a.holding_torque_nm = r.number(t, motor, p, "holding_torque_nm");
-    a.corner_speed_rev_s = r.number(t, motor, p, "corner_speed_rev_s");
-    a.rotor_inertia_kg_m2 = r.number(t, motor, p, "rotor_inertia_kg_m2");
-    a.slip_damping_nm_s_per_rad = r.number(t, motor, p, "slip_damping_nm_s_per_rad");
-    a.viscous_damping_nm_s_per_rad = r.number(t, motor, p, "viscous_damping_nm_s_per_rad");
+    a.holding_torque_nm = r.number(t, motor, p, "holding_torque_nm", nullptr, &key);
+    a.corner_speed_rev_s = r.number(t, motor, p, "corner_speed_rev_s", nullptr, &key);
+    a.rotor_inertia_kg_m2 = r.number(t, motor, p, "rotor_inertia_kg_m2", nullptr, &key);
+    a.slip_damping_nm_s_per_rad = r.number(t, motor, p, "slip_damping_nm_s_per_rad", nullptr, &key);
+    a.viscous_damping_nm_s_per_rad = r.number(t, motor, p, "viscous_damping_nm_s_per_rad", nullptr, &key);
     a.lead_mm = r.number(t, nullptr, p, "lead_mm");
     a.moving_mass_kg = r.number(t, nullptr, p, "moving_mass_kg");
     a.friction_n = r.number(t, nullptr, p, "friction_n");
@@ -164,7 +198,10 @@ SimDriveConfig parse_drive_config(std::string_view toml_text, const std::string&
     const double profile_backlash = profile.axis[i].backlash_mm;
     a.backlash_mm = r.number(t, nullptr, p, "backlash_mm", &profile_backlash);
   }
-  validate_drive_config(cfg, profile);
+  validate_rate(r, cfg);
+  for (std::size_t i = 0; i < 3; ++i) {
+    validate_axis(r, cfg.axis[i], keys[i], profile.axis[i], profile.name, cfg.physics_rate_hz);
+  }
   return cfg;
 }
 
