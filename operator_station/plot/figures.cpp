@@ -1,6 +1,8 @@
 #include "telemill/plot/figures.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -43,6 +45,18 @@ std::vector<std::pair<double, double>> intervals(const std::vector<double>& t, c
       out.emplace_back(t[i], t1);
     }
   }
+  return out;
+}
+
+std::string fixed(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+std::vector<double> since(const std::vector<double>& t, double t0) {
+  std::vector<double> out(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) out[i] = t[i] - t0;
   return out;
 }
 
@@ -127,7 +141,10 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
 
   // ---- force and limiter flags over time ----
   {
-    const auto& t = h.col("t_s");
+    // Time from the run's start: a real-time recording stamps CLOCK_MONOTONIC
+    // (seconds since boot), which means nothing on a plot.
+    const double t_start = std::min(h.col("t_s").front(), a.col("t_s").front());
+    const std::vector<double> t = since(h.col("t_s"), t_start);
     const auto& fx = h.col("f_H_x_n");
     const auto& fy = h.col("f_H_y_n");
     const auto& fz = h.col("f_H_z_n");
@@ -152,7 +169,7 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
     sz.colour = "#ff7f0e";
     sz.width = 1.0;
     sz.label = "F_z";
-    Chart fc("Coupling force (" + what + ")", "time (s)", "force (N)");
+    Chart fc("Coupling force (" + what + ")", "time since the run's start (s)", "force (N)");
     fc.add(std::move(mag));
     fc.add(std::move(sx));
     fc.add(std::move(sz));
@@ -161,7 +178,7 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
     const double t_end = t.back();
     fc.x_range(t.front(), t_end);
 
-    const auto& ta = a.col("t_s");
+    const std::vector<double> ta = since(a.col("t_s"), t_start);
     const auto& fl = a.col("flags");
     std::vector<Band> rows = {
         {"speed limited", "#1f77b4", intervals(ta, fl, 1u << 0)},
@@ -173,7 +190,7 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
         {"force saturated", "#222", intervals(t, h.col("saturated"), 1u)},
         {"device fault", "#e377c2", intervals(t, h.col("fault"), 1u)},
     };
-    Chart bc("Limiter flags (analysis loop) and force state (haptic loop)", "time (s)", "");
+    Chart bc("Limiter flags (analysis loop) and force state (haptic loop)", "time since the run's start (s)", "");
     bc.bands(std::move(rows));
     bc.x_range(t.front(), t_end);
     Figure f(1000, 700);
@@ -186,27 +203,37 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
   // ---- Fig. 6-2: sampling at the haptic rate vs 100 Hz ----
   {
     const auto& x = h.col("grip_M_x_mm");
+    const auto& y = h.col("grip_M_y_mm");
     const auto& z = h.col("grip_M_z_mm");
+    const auto& th = h.col("t_s");
     const double rate = meta_num(meta, "haptic_rate_hz", 1000.0);
-    double lo = std::numeric_limits<double>::quiet_NaN(), hi = std::numeric_limits<double>::quiet_NaN();
+    // Near the top of the bump: within 7 % of its radius of the top in plan,
+    // and no higher than 10 % of the radius above it (touching or pressing).
+    // The first such stretch; a run that never gets there shows the middle
+    // 2 % of the run instead, and says so.
+    std::size_t i0 = 0, i1 = 0;
+    bool at_top = false;
     if (scene.value("has_sphere", false)) {
-      const double cx = scene["sphere_centre_M"][0].get<double>();
+      const auto ctr = scene["sphere_centre_M"];
+      const double cx = ctr[0].get<double>(), cy = ctr[1].get<double>(), cz = ctr[2].get<double>();
       const double r = scene["sphere_radius_mm"].get<double>();
-      lo = cx - 0.07 * r;
-      hi = cx + 0.07 * r;
-    }
-    std::vector<std::size_t> idx;
-    if (std::isfinite(lo)) {
-      for (std::size_t i = 0; i < x.size(); ++i) {
-        if (x[i] >= lo && x[i] <= hi) idx.push_back(i);
+      auto near_top = [&](std::size_t i) {
+        return std::hypot(x[i] - cx, y[i] - cy) <= 0.07 * r && z[i] <= cz + 1.1 * r;
+      };
+      std::size_t i = 0;
+      while (i < x.size() && !near_top(i)) ++i;
+      std::size_t j = i;
+      while (j < x.size() && near_top(j)) ++j;
+      if (j - i >= 20) {
+        i0 = i;
+        i1 = j - 1;
+        at_top = true;
       }
     }
-    if (idx.size() < 20) {  // no bump: the middle 2 % of the run
-      idx.clear();
-      for (std::size_t i = x.size() * 49 / 100; i < x.size() * 51 / 100; ++i) idx.push_back(i);
+    if (!at_top) {
+      i0 = x.size() * 49 / 100;
+      i1 = std::max(i0, x.size() * 51 / 100 - 1);
     }
-    // The contiguous stretch: from the first to the last index in the window.
-    const std::size_t i0 = idx.front(), i1 = idx.back();
     const auto k = static_cast<std::size_t>(std::max(1.0, std::round(rate / 100.0)));
     Series fast, slow;
     for (std::size_t i = i0; i <= i1; ++i) {
@@ -225,7 +252,13 @@ std::vector<std::filesystem::path> make_figures(const std::filesystem::path& rec
     slow.dash = "5,3";
     slow.markers = true;
     slow.label = "100 Hz";
-    Chart c("Haptic point near the top of the bump at " + std::to_string(static_cast<int>(rate)) + " Hz and 100 Hz",
+    const double t_start = th.front();
+    std::string where = "near the top of the bump";
+    if (!at_top) {
+      where = "mid-run (" + fixed(th[i0] - t_start) + " to " + fixed(th[i1] - t_start) + " s" +
+              (scene.value("has_sphere", false) ? "; the run never reached the top of the bump)" : ")");
+    }
+    Chart c("Haptic point " + where + " at " + std::to_string(static_cast<int>(rate)) + " Hz and 100 Hz",
             "X, machine space (mm)", "Z (mm)");
     c.add(std::move(fast));
     c.add(std::move(slow));

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "run_setup.hpp"
 #include "telemill/plot/csv_table.hpp"
@@ -64,6 +67,79 @@ TEST(Plot, MakesTheThreePictures) {
   EXPECT_NE(traj.find("sphere bump"), std::string::npos);
   EXPECT_NE(slurp(files[1]).find("device force limit"), std::string::npos);
   EXPECT_NE(slurp(files[2]).find("100 Hz"), std::string::npos);
+}
+
+// The numbers a picture prints as text (tick labels), all of them.
+std::vector<double> numbers_in(const std::string& svg) {
+  std::vector<double> out;
+  for (std::size_t at = svg.find('>'); at != std::string::npos; at = svg.find('>', at + 1)) {
+    const std::size_t end = svg.find("</text>", at);
+    if (end == std::string::npos) break;
+    const std::string s = svg.substr(at + 1, end - at - 1);
+    if (s.empty() || s.find_first_not_of("-0123456789.") != std::string::npos) continue;
+    out.push_back(std::stod(s));
+  }
+  return out;
+}
+
+// Every t_s of a recording's CSV moved by `offset_s`, as a real-time run
+// stamps CLOCK_MONOTONIC (seconds since boot).
+void shift_time(const std::filesystem::path& csv, double offset_s) {
+  std::ifstream in(csv);
+  std::string header, line, out;
+  std::getline(in, header);
+  ASSERT_EQ(header.rfind("t_s,", 0), 0u) << csv;
+  out = header + "\n";
+  while (std::getline(in, line)) {
+    const std::size_t c = line.find(',');
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.9f", std::stod(line.substr(0, c)) + offset_s);
+    out += buf + line.substr(c) + "\n";
+  }
+  in.close();
+  std::ofstream(csv) << out;
+}
+
+TEST(Plot, TimeRunsFromTheRunsStartNotTheMonotonicClock) {
+  RunSpec spec;
+  spec.task = "trace-bump";
+  spec.duration_s = 8.0;
+  spec.record_dir = kTmp + "/rec_plot_mono";
+  make_run(spec)->run();
+  shift_time(spec.record_dir / "haptic.csv", 452.0);
+  shift_time(spec.record_dir / "analysis.csv", 452.0);
+  const auto files = plot::make_figures(spec.record_dir, kTmp + "/rec_plot_mono_out");
+  const std::string svg = slurp(files[1]);
+  EXPECT_NE(svg.find("time since the run's start (s)"), std::string::npos);
+  const std::vector<double> ticks = numbers_in(svg);
+  ASSERT_FALSE(ticks.empty());
+  // 8 s of run, forces of a few newtons: no label near 452.
+  EXPECT_LE(*std::max_element(ticks.begin(), ticks.end()), 10.0);
+  EXPECT_NE(std::find(ticks.begin(), ticks.end(), 0.0), ticks.end()) << "the axis starts at 0";
+}
+
+TEST(Plot, SamplingIsTitledByWhereTheRunWas) {
+  RunSpec spec;
+  spec.task = "trace-bump";
+  spec.record_dir = kTmp + "/rec_plot_top";
+  make_run(spec)->run();
+  EXPECT_NE(slurp(plot::make_figures(spec.record_dir, kTmp + "/rec_plot_top_out")[2]).find("near the top of the bump"),
+            std::string::npos);
+  // A plane scan has no bump to reach: the middle of the run, titled so.
+  spec.task = "plane-scan";
+  spec.record_dir = kTmp + "/rec_plot_plane";
+  make_run(spec)->run();
+  std::string svg = slurp(plot::make_figures(spec.record_dir, kTmp + "/rec_plot_plane_out")[2]);
+  EXPECT_EQ(svg.find("top of the bump"), std::string::npos);
+  EXPECT_NE(svg.find("Haptic point mid-run ("), std::string::npos);
+  // On the bump scene, but stopped before the trace gets to the top.
+  spec.task = "trace-bump";
+  spec.duration_s = 2.0;
+  spec.record_dir = kTmp + "/rec_plot_short";
+  make_run(spec)->run();
+  svg = slurp(plot::make_figures(spec.record_dir, kTmp + "/rec_plot_short_out")[2]);
+  EXPECT_EQ(svg.find("near the top of the bump"), std::string::npos);
+  EXPECT_NE(svg.find("the run never reached the top of the bump"), std::string::npos);
 }
 
 TEST(Plot, MissingOrBrokenRecordingNamesTheFile) {

@@ -3,10 +3,11 @@
 //   trajectory_xz.svg  X-Z paths of haptic point, virtual tool and (when
 //                      recorded) the machine's reported position over the
 //                      scene: the thesis' Fig. 6-1
-//   force_flags.svg    coupling force over time with the device limit, and
-//                      the limiter flags as bands
-//   sampling.svg       the grip path near the top of the bump sampled at the
-//                      haptic rate and at 100 Hz: the thesis' Fig. 6-2
+//   force_flags.svg    coupling force over the time since the run's start
+//                      with the device limit, and the limiter flags as bands
+//   sampling.svg       the grip path near the top of the bump (mid-run, and
+//                      titled so, when the run never gets there) sampled at
+//                      the haptic rate and at 100 Hz: the thesis' Fig. 6-2
 
 #include <filesystem>
 #include <vector>
