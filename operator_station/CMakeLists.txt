@@ -46,7 +46,7 @@ target_link_libraries(telemill-plot PRIVATE telemill::plot telemill::options)
 
 # The run set-up (profiles, scene, task, device) shared by the binary, the
 # tests and the benchmark.
-add_library(telemill_station_setup apps/run_setup.cpp)
+add_library(telemill_station_setup apps/run_setup.cpp apps/status_printer.cpp)
 target_include_directories(telemill_station_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 target_link_libraries(telemill_station_setup PUBLIC telemill::operator_station
   PRIVATE telemill::mesh telemill::options nlohmann_json::nlohmann_json)

@@ -2,6 +2,7 @@
 // and scripted task, against the in-process loopback mill or, with
 // --link dds, a machine site over DDS; records the run and draws its pictures.
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 
 #include "run_setup.hpp"
 #include "station_edge.hpp"
+#include "status_printer.hpp"
 #include "telemill/link/cli.hpp"
 #include "telemill/link/impairment.hpp"
 #include "telemill/link/parse.hpp"
@@ -25,6 +27,7 @@ int main(int argc, char** argv) {
   CLI::App cli{"telemill operator station: haptic loop, analysis loop, recorder"};
   RunSpec spec;
   std::string contact = "sliding";
+  std::string flat_model = "exact";
   std::string summary_file;
   std::string log_level = "info";
   bool plot = false;
@@ -58,6 +61,10 @@ int main(int argc, char** argv) {
       "--scene", spec.scene,
       "plane, bump-ball, bump-flat, thin-wall, or a scene file (.toml) or bare STL part (default: the task's)");
   cli.add_option("--contact", contact, "contact model: sliding | sticking")->capture_default_str();
+  cli.add_option("--flat-model", flat_model,
+                 "flat end mill on the bump (bump-flat): exact, or thesis (Appendix B.2's approximation: cutting "
+                 "face only)")
+      ->capture_default_str();
   cli.add_option("--duration", spec.duration_s, "seconds to run (0: the task's length)")->capture_default_str();
   cli.add_option("--seed", spec.seed, "seed of the random task")->capture_default_str();
   cli.add_option("--haptic-rate-hz", spec.haptic_rate_hz, "haptic loop rate")->capture_default_str();
@@ -88,7 +95,9 @@ int main(int argc, char** argv) {
   cli.add_flag("--take-control", take_control,
                "take control of a machine another station drives: it holds, and this station starts where it "
                "rests (implies --anchor-on-status)");
-  cli.add_flag("--status-line", status_line_on, "print one live status line while running");
+  cli.add_flag("--status-line", status_line_on,
+               "print a live status line while running (rewritten in place on a terminal; otherwise a plain "
+               "line every 5 s and the last state at the end)");
   cli.add_option("--device-timeout", device_timeout,
                  "a device call blocking this long is a dead device (force zero, tool held until re-armed); "
                  "shorter stalls are the host's scheduling")
@@ -103,6 +112,10 @@ int main(int argc, char** argv) {
   spec.realtime_priority = !no_rt;
   if (take_control) spec.anchor_on_first_status = true;
 
+  // The log goes to stderr: stdout carries the status line and the summary
+  // (the demo passes stdout through and keeps stderr as the station's log).
+  spdlog::set_default_logger(
+      std::make_shared<spdlog::logger>("", std::make_shared<spdlog::sinks::stderr_color_sink_mt>()));
   spdlog::set_level(spdlog::level::from_str(log_level));
   std::unique_ptr<StationRun> run;
   WatchedStationInbox watched;
@@ -110,6 +123,7 @@ int main(int argc, char** argv) {
   std::chrono::nanoseconds delay{0};
   try {
     spec.contact = contact_model_from_string(contact);
+    spec.flat_model = flat_bump_model_from_string(flat_model);
     if (plot && spec.record_dir.empty()) throw ConfigError("--plot: needs --record DIR");
     delay = link::parse_duration(expect_delay, "--expect-delay");
     spec.timing.call_fault_s = to_seconds(link::parse_duration(device_timeout, "--device-timeout"));
@@ -225,15 +239,14 @@ int main(int argc, char** argv) {
   if (status_line_on && !spec.lockstep) {
     status_printer = std::thread([&] {
       const auto t0 = std::chrono::steady_clock::now();
+      StatusPrinter printer(stdout, stdout_is_terminal());
       while (running.load()) {
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const bool alive = dds ? watched.peer_alive() && run->app->link_alive() : true;
-        std::fprintf(stdout, "\r%s",
-                     status_line(el, run->duration_s, watched, run->app->tool_snapshot().flags, alive).c_str());
-        std::fflush(stdout);
+        printer.update(el, status_line(el, run->duration_s, watched, run->app->tool_snapshot().flags, alive));
         std::this_thread::sleep_for(std::chrono::milliseconds(250));
       }
-      std::fprintf(stdout, "\n");
+      printer.finish();
     });
   }
   if (dds && take_control) {
@@ -290,6 +303,7 @@ int main(int argc, char** argv) {
   extra["task"] = run->task.name;
   extra["scene"] = run->scene.name;
   extra["seed"] = spec.seed;
+  extra["flat_model"] = to_string(spec.flat_model);
   extra["duration_s"] = run->duration_s;
   if (run->mill && !dds) {
     extra["loopback"] = {{"setpoints", run->mill->received()}, {"speed_violations", run->mill->speed_violations()}};
@@ -298,6 +312,8 @@ int main(int argc, char** argv) {
     const link::LinkStats ls = dds->stats();
     extra["dds"] = {{"setpoints_sent", ls.setpoints_sent},
                     {"setpoints_dropped_local", ls.setpoints_dropped_local},
+                    {"setpoints_refused_local", ls.setpoints_refused_local},
+                    {"commands_refused_local", ls.commands_refused_local},
                     {"batches_repeated", ls.batches_repeated},
                     {"commands_sent", ls.commands_sent},
                     {"commands_unmatched", ls.commands_unmatched},

@@ -17,6 +17,10 @@ std::unique_ptr<StationRun> make_run(const RunSpec& spec, SetpointSink* observer
   run->device = device_profile_by_name(spec.device);
   const std::string scene_name = spec.scene.empty() ? default_scene_for_task(spec.task) : spec.scene;
   if (is_scene_file(scene_name)) {
+    if (spec.flat_model != FlatBumpModel::exact) {
+      throw ConfigError("--flat-model " + to_string(spec.flat_model) +
+                        ": applies to the analytic bump (bump-flat), not " + "to the scene file " + scene_name);
+    }
     const mesh::MeshScene ms = mesh::load_mesh_scene(scene_name, run->machine);
     run->scene.name = ms.name;
     run->scene.tool = ms.tool;
@@ -35,7 +39,11 @@ std::unique_ptr<StationRun> make_run(const RunSpec& spec, SetpointSink* observer
         probed_task_scene(ms.name, ms.tool, ms.plane_z_mm, MachinePoint(lo), MachinePoint(hi), *run->stencil);
   } else {
     run->scene = analytic_scene_info(scene_name, run->machine);
-    run->stencil = make_analytic_scene(run->scene);
+    try {
+      run->stencil = make_analytic_scene(run->scene, spec.flat_model);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(e.what());
+    }
     run->task_scene = task_scene(run->scene);
   }
 
@@ -137,6 +145,7 @@ std::string StationRun::meta_json() const {
   j["task"] = task.name;
   j["seed"] = spec.seed;
   j["contact"] = to_string(spec.contact);
+  j["flat_model"] = to_string(spec.flat_model);
   j["lockstep"] = spec.lockstep;
   j["haptic_rate_hz"] = app->config().haptic_rate_hz;
   j["analysis_rate_hz"] = app->config().effective_analysis_rate_hz();

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "telemill/core/analytic_stencil.hpp"
 #include "telemill/core/scenes.hpp"
 #include "telemill/operator_station/app.hpp"
 #include "telemill/operator_station/loopback_mill.hpp"
@@ -27,6 +28,9 @@ struct RunSpec {
   std::string task{"trace-bump"};
   std::string scene;  // empty: the task's own scene; an analytic scene name, or a scene file / bare STL
   ContactModel contact{ContactModel::sliding};
+  // A flat end mill on the analytic bump: the exact obstacle, or the thesis's
+  // approximation (Appendix B.2) for comparison.
+  FlatBumpModel flat_model{FlatBumpModel::exact};
   double duration_s{0.0};  // 0: the task's length
   std::uint64_t seed{1};
   double haptic_rate_hz{1000.0};

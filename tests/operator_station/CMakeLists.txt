@@ -2,7 +2,8 @@
 # are deterministic and fast; nothing here depends on real-time timing.
 set(OS_LIBS telemill_station_setup telemill::operator_station telemill::core)
 
-telemill_add_gtest(test_os_primitives SOURCES test_primitives.cpp LIBS ${OS_LIBS} LABELS operator_station)
+telemill_add_gtest(test_os_primitives SOURCES test_primitives.cpp test_status_printer.cpp test_run_options.cpp
+  LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_replay SOURCES test_replay.cpp LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_closed_loop SOURCES test_closed_loop.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
   LABELS operator_station TIMEOUT 600)

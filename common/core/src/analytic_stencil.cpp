@@ -364,4 +364,24 @@ std::string AnalyticStencil::describe() const {
   return os.str();
 }
 
+FlatBumpModel flat_bump_model_from_string(const std::string& s) {
+  if (s == "exact") return FlatBumpModel::exact;
+  if (s == "thesis") return FlatBumpModel::thesis_approx;
+  throw std::invalid_argument("--flat-model: '" + s + "': must be 'exact' or 'thesis'");
+}
+
+std::string to_string(FlatBumpModel m) {
+  return m == FlatBumpModel::thesis_approx ? "thesis" : "exact";
+}
+
+void check_flat_bump_model(FlatBumpModel model, const AnalyticSceneInfo& info) {
+  if (model == FlatBumpModel::exact) return;
+  if (info.tool.kind != ToolKind::flat || !info.has_sphere) {
+    throw std::invalid_argument(
+        "--flat-model thesis: Appendix B.2 approximates a flat end mill on the bump "
+        "(scene bump-flat); scene '" +
+        info.name + "' has " + (info.has_sphere ? "no flat end mill" : "no bump"));
+  }
+}
+
 }  // namespace telemill

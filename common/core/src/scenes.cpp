@@ -68,4 +68,9 @@ std::shared_ptr<const Stencil> make_analytic_scene(const AnalyticSceneInfo& info
   return std::make_shared<const AnalyticStencil>(info);
 }
 
+std::shared_ptr<const Stencil> make_analytic_scene(const AnalyticSceneInfo& info, FlatBumpModel flat_model) {
+  check_flat_bump_model(flat_model, info);
+  return std::make_shared<const AnalyticStencil>(info, flat_model);
+}
+
 }  // namespace telemill

@@ -98,4 +98,12 @@ class AnalyticStencil final : public Stencil {
   double plane_z_{0.0};
 };
 
+// "exact" or "thesis" (the --flat-model option of the binaries and the demo).
+// Throws std::invalid_argument naming the option and the choices.
+FlatBumpModel flat_bump_model_from_string(const std::string& s);
+std::string to_string(FlatBumpModel m);
+// Throws std::invalid_argument unless `model` applies to the scene: the
+// thesis's approximation is of a flat end mill against the analytic bump.
+void check_flat_bump_model(FlatBumpModel model, const AnalyticSceneInfo& info);
+
 }  // namespace telemill

@@ -3,6 +3,7 @@
 // reference every other stencil is tested against. Scene geometry is placed
 // relative to the profile's envelope, so every profile gets the same scenes.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,5 +41,8 @@ struct AnalyticSceneInfo {
 std::vector<std::string> analytic_scene_names();
 AnalyticSceneInfo analytic_scene_info(const std::string& name, const MachineProfile& profile);
 std::shared_ptr<const Stencil> make_analytic_scene(const AnalyticSceneInfo& info);
+// With a choice of flat-end-mill model (analytic_stencil.hpp); checked against the scene.
+enum class FlatBumpModel : std::uint8_t;
+std::shared_ptr<const Stencil> make_analytic_scene(const AnalyticSceneInfo& info, FlatBumpModel flat_model);
 
 }  // namespace telemill
