@@ -11,8 +11,9 @@ add_executable(telemill-demo
   main.cpp
   process.cpp
   demo_pki.cpp
+  preflight.cpp
 )
 target_include_directories(telemill-demo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(telemill-demo PRIVATE telemill_demo_summary telemill::link telemill::operator_station telemill::core CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)
+target_link_libraries(telemill-demo PRIVATE telemill_demo_summary telemill::link telemill::operator_station telemill::mesh telemill::core CLI11::CLI11 nlohmann_json::nlohmann_json telemill::options)
 # deploy/pki makes the demo's credentials; found in the source tree (no install step).
 target_compile_definitions(telemill-demo PRIVATE TELEMILL_DEPLOY_DIR="${CMAKE_CURRENT_SOURCE_DIR}/..")

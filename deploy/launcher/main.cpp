@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "demo_pki.hpp"
+#include "preflight.hpp"
 #include "process.hpp"
 #include "summary.hpp"
 #include "telemill/core/clock.hpp"
@@ -55,6 +56,9 @@ struct Options {
   std::string device{"suzuki-2001"};
   std::string scene;
   std::string contact{"sliding"};
+  std::string flat_model{"exact"};
+  double haptic_rate_hz{1000.0};
+  double analysis_rate_hz{0.0};  // 0: the profile's
   std::string summary;
   std::string out{"out/demo"};
   std::string transport{"udp"};
@@ -166,6 +170,16 @@ int main(int argc, char** argv) {
       "--scene", o.scene,
       "plane, bump-ball, bump-flat, thin-wall, or a scene file (.toml) or bare STL part (default: the task's own)");
   cli.add_option("--contact", o.contact, "contact model: sliding or sticking")->capture_default_str();
+  cli.add_option("--flat-model", o.flat_model,
+                 "flat end mill on the bump (--scene bump-flat): exact, or thesis (Appendix B.2's approximation: "
+                 "cutting face only)")
+      ->capture_default_str();
+  cli.add_option("--haptic-rate-hz", o.haptic_rate_hz, "operator station's haptic loop rate, in [100, 10000]")
+      ->capture_default_str();
+  cli.add_option("--analysis-rate-hz", o.analysis_rate_hz,
+                 "operator station's analysis loop rate, in (0, 1000] and at most the haptic rate (0: the "
+                 "profile's update rate)")
+      ->capture_default_str();
   cli.add_option("--summary", o.summary, "write the summary as JSON to FILE");
   cli.add_option("--out", o.out, "directory for logs, the recording and pictures")->capture_default_str();
   cli.add_option("--transport", o.transport, "DDS transport: udp or shm")->capture_default_str();
@@ -187,7 +201,12 @@ int main(int argc, char** argv) {
   cli.add_flag("--insecure", o.insecure, "run the link without DDS Security (no authentication, no encryption)");
   CLI11_PARSE(cli, argc, argv);
 
+  bool started = false;  // a child may have left a status line unfinished
   try {
+    // Bad input is named before anything starts, and before a long run.
+    if (!o.summary.empty()) telemill::demo::check_writable(o.summary, "--summary");
+    telemill::demo::check_station_choices(
+        {o.profile, o.device, o.task, o.scene, o.haptic_rate_hz, o.analysis_rate_hz, o.flat_model});
     const auto duration = telemill::link::parse_duration(o.duration, "--duration");
     const auto delay = telemill::link::parse_duration(o.delay, "--delay");
     const auto jitter = telemill::link::parse_duration(o.jitter, "--jitter");
@@ -265,6 +284,12 @@ int main(int argc, char** argv) {
           o.task,
           "--contact",
           o.contact,
+          "--flat-model",
+          o.flat_model,
+          "--haptic-rate-hz",
+          std::to_string(o.haptic_rate_hz),
+          "--analysis-rate-hz",
+          std::to_string(o.analysis_rate_hz),
           "--seed",
           std::to_string(o.seed),
           "--duration",
@@ -298,6 +323,7 @@ int main(int argc, char** argv) {
 
     // Both processes time a --stall from their own start-up, after this.
     const auto t_launch = std::chrono::steady_clock::now();
+    started = true;
     auto machine = std::make_unique<Child>("machine_site", machine_argv(0), out / "machine_site.log");
     std::unique_ptr<Child> machine2;
     auto station = std::make_unique<Child>("operator_station", operator_argv(0, duration), out / "operator_station.log",
@@ -317,6 +343,7 @@ int main(int argc, char** argv) {
     std::chrono::nanoseconds killed_at{0};
     double kill_mono_s = -1.0;
     double restart_mono_s = -1.0;
+    const Child* failed_machine = nullptr;
 
     while (!g_interrupted.load()) {
       if (!fault_done && elapsed() >= fault->at) {
@@ -345,6 +372,14 @@ int main(int argc, char** argv) {
         }
         restart_done = true;
       }
+      // The machine site runs until stopped: one that exits on its own (bad
+      // input, a crash) failed, unless it was the fault test's victim.
+      Child& machine_now = machine2 ? *machine2 : *machine;
+      const bool machine_down_on_purpose = fault && fault->who == "machine" && fault_done && !machine2;
+      if (!machine_down_on_purpose && !machine_now.running()) {
+        failed_machine = &machine_now;
+        break;
+      }
       Child& current_station = station2 ? *station2 : *station;
       const bool station_over =
           (fault && fault->who == "operator" && !restart_done) ? false : !current_station.running();
@@ -357,6 +392,16 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(20ms);
     }
 
+    if (failed_machine != nullptr) {
+      if (station2) station2->stop(3000ms);
+      station->stop(3000ms);
+      const fs::path log = out / (machine2 ? "machine_site_restarted.log" : "machine_site.log");
+      const std::string why = telemill::demo::last_error(log);
+      throw std::runtime_error("the machine site stopped (exit " +
+                               std::to_string(failed_machine->exit_code().value_or(255)) +
+                               ") while the operator station ran: " + (why.empty() ? "it logged no error" : why) +
+                               " (log: " + log.string() + ")");
+    }
     // Let the machine play out what is still on the link and in its buffer.
     if (!g_interrupted.load()) std::this_thread::sleep_for(delay + jitter + 2s);
     Child& current_machine = machine2 ? *machine2 : *machine;
@@ -390,14 +435,12 @@ int main(int argc, char** argv) {
     in.station_recording = out / (station2 ? "recording_restarted" : "recording") / "analysis.csv";
     if (station2) in.killed_station_recording = out / "recording" / "analysis.csv";
     if (!fs::exists(in.station_file)) {
-      // The station refused to start (bad option, no machine site): say why.
-      std::ifstream log(out / "operator_station.log");
-      std::string line, last;
-      while (std::getline(log, line)) {
-        if (line.find("[error]") != std::string::npos) last = line;
-      }
-      throw std::runtime_error("the operator station did not run" + (last.empty() ? std::string(".") : ": " + last) +
-                               " (log: " + (out / "operator_station.log").string() + ")");
+      // The station refused to start (bad option, no machine site): its own error.
+      const fs::path log = out / (station2 ? "operator_station_restarted.log" : "operator_station.log");
+      const std::string why = telemill::demo::last_error(log);
+      throw std::runtime_error("the operator station stopped (exit " + std::to_string(in.station_exit) +
+                               ") before its run: " + (why.empty() ? "it logged no error" : why) +
+                               " (log: " + log.string() + ")");
     }
     telemill::demo::Summary s = telemill::demo::merge(in);
     {
@@ -408,13 +451,14 @@ int main(int argc, char** argv) {
     std::cout << "\n" << s.human << std::flush;
     if (!o.summary.empty()) {
       std::ofstream f(o.summary);
-      if (!f) throw std::runtime_error(o.summary + ": cannot write the summary");
+      if (!f) throw std::runtime_error("--summary " + o.summary + ": cannot write the summary");
       f << s.json << "\n";
     }
     std::ofstream(out / "summary.json") << s.json << "\n";
     return s.ok ? 0 : 1;
   } catch (const std::exception& e) {
-    std::cerr << "telemill demo: " << e.what() << "\n";
+    std::cout << std::flush;
+    std::cerr << (started && !o.quiet ? "\n" : "") << "telemill demo: " << e.what() << "\n";
     return 2;
   }
 }

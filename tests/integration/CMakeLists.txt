@@ -40,6 +40,14 @@ telemill_add_gtest(test_demo_summary
   LABELS integration
   TIMEOUT 60)
 
+# The launcher's bad-input paths: each run stops within seconds.
+telemill_add_gtest(test_demo_launcher
+  SOURCES test_demo_launcher.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS integration
+  TIMEOUT 300)
+add_dependencies(test_demo_launcher telemill-demo machine_site operator_station)
+
 # A stranger's samples and commands while the demo runs (real DDS, three
 # processes): serial, like the other two-process runs.
 telemill_add_gtest(test_integration_intruder
