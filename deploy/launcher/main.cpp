@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -105,6 +106,13 @@ std::vector<std::string> in_netns(const std::string& netns, std::vector<std::str
   std::vector<std::string> a = {find_ip(), "netns", "exec", netns};
   a.insert(a.end(), argv.begin(), argv.end());
   return a;
+}
+
+// A rate as the child parses it back, to the last bit (to_string keeps six decimals).
+std::string exact(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
 }
 
 std::string impairment_spec(const Options& o, std::chrono::nanoseconds stall_at, std::chrono::nanoseconds stall_for) {
@@ -287,9 +295,9 @@ int main(int argc, char** argv) {
           "--flat-model",
           o.flat_model,
           "--haptic-rate-hz",
-          std::to_string(o.haptic_rate_hz),
+          exact(o.haptic_rate_hz),
           "--analysis-rate-hz",
-          std::to_string(o.analysis_rate_hz),
+          exact(o.analysis_rate_hz),
           "--seed",
           std::to_string(o.seed),
           "--duration",
