@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace telemill::demo {
@@ -16,7 +17,8 @@ namespace telemill::demo {
 class Child {
  public:
   // Throws std::runtime_error when the program cannot be started. stderr
-  // goes to `log`; stdout too unless `pass_stdout` (then it is inherited).
+  // goes to `log`, and stdout too; with `pass_stdout`, stdout is inherited
+  // (a terminal stays one) and stderr goes both to `log` and to ours.
   Child(std::string name, std::vector<std::string> argv, const std::filesystem::path& log, bool pass_stdout = false);
   ~Child();  // kills (SIGKILL) and reaps a child still running
   Child(const Child&) = delete;
@@ -34,9 +36,12 @@ class Child {
   std::optional<int> exit_code() const { return code_; }
 
  private:
+  void finish_tee();
+
   std::string name_;
   pid_t pid_{-1};
   std::optional<int> code_;
+  std::thread tee_;  // copies the child's stderr to its log and ours, until EOF
 };
 
 }  // namespace telemill::demo

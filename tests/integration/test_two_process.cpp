@@ -115,8 +115,11 @@ TEST(SecuredDemo, DefaultRunIsSecuredAndMeetsTheSummaryChecks) {
   ASSERT_TRUE(r.summary.is_object()) << explain(r);
   EXPECT_EQ(r.summary["security"], "secured") << explain(r);
   EXPECT_NE(tail_of(r.out_dir / "machine_site.log", 100000).find("link: secured"), std::string::npos) << explain(r);
-  // The station's log lines pass through to the launcher's output.
+  // The station's log lines pass through to the launcher's output, and are
+  // in the station's log.
   EXPECT_NE(tail_of(r.out_dir.string() + ".stdout", 100000).find("link: secured"), std::string::npos) << explain(r);
+  EXPECT_NE(tail_of(r.out_dir / "operator_station.log", 100000).find("link: secured"), std::string::npos)
+      << explain(r);
 }
 
 // The demo on a mesh part, from a scene file and from a bare STL: the
