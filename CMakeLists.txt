@@ -10,6 +10,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(TELEMILL_WERROR "Treat compiler warnings as errors" OFF)
 option(TELEMILL_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TELEMILL_TSAN "Build everything with ThreadSanitizer" OFF)
 option(TELEMILL_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(TELEMILL_BENCH "Build the Google Benchmark programs under tests/bench" ON)
 

@@ -18,6 +18,17 @@ if(TELEMILL_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(TELEMILL_TSAN)
+  if(TELEMILL_SANITIZE)
+    message(FATAL_ERROR "TELEMILL_TSAN and TELEMILL_SANITIZE exclude each other (one sanitizer runtime per program)")
+  endif()
+  # Global for the same reason as ASan: a std::thread started in gtest or an
+  # atomic in a header must be instrumented wherever it is compiled, or the
+  # happens-before edges through it are invisible and reported as races.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+
 if(TELEMILL_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TELEMILL_FUZZ needs clang (libFuzzer); configure with the 'asan' preset")
 endif()

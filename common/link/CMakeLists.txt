@@ -17,6 +17,14 @@ target_include_directories(telemill_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_link_libraries(telemill_link
   PUBLIC telemill_core telemill_idl fastrtps fastcdr Threads::Threads
   PRIVATE telemill::options spdlog::spdlog)
+# Fast DDS's timed locks made visible to ThreadSanitizer (see the file). The
+# symbol must be in the executable's dynamic table so that libfastrtps binds
+# to it, and -u pulls it out of the archive into every program that links us.
+if(TELEMILL_TSAN)
+  target_sources(telemill_link PRIVATE src/tsan_clocklock.cpp)
+  target_link_options(telemill_link INTERFACE
+    "LINKER:--undefined=pthread_mutex_clocklock" "LINKER:--export-dynamic-symbol=pthread_mutex_clocklock")
+endif()
 # DDS Security: the credential checks read certificates and S/MIME with OpenSSL.
 find_package(OpenSSL REQUIRED)
 target_link_libraries(telemill_link PRIVATE OpenSSL::Crypto)
