@@ -1,5 +1,10 @@
 include(GoogleTest)
 
+# Every program with a test labelled "concurrency" (and, through their own
+# dependencies, the programs those tests start): what the tsan stage of
+# deploy/telemill test builds, and nothing else.
+add_custom_target(telemill_concurrency_tests)
+
 # telemill_add_gtest(<name> SOURCES <src>... [LIBS <lib>...] [LABELS <label>...] [TIMEOUT <s>] [SERIAL])
 # One gtest executable, its tests discovered into ctest with the given labels.
 function(telemill_add_gtest name)
@@ -17,6 +22,9 @@ function(telemill_add_gtest name)
   # re-splits, so a list of labels cannot pass through it: join them into one
   # label ("mesh_slow"). ctest -L/-LE take regular expressions, so -L mesh and
   # -LE slow both still match it.
+  if("concurrency" IN_LIST T_LABELS)
+    add_dependencies(telemill_concurrency_tests ${name})
+  endif()
   list(JOIN T_LABELS "_" labels)
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${labels}" TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}

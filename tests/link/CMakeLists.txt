@@ -19,10 +19,12 @@ telemill_add_gtest(test_link_alloc
   LABELS link
   TIMEOUT 120)
 
+# The link's threads (publishers, peer monitor, impairment worker) in both
+# processes: also the tsan preset's (label concurrency).
 telemill_add_gtest(test_link_dds
   SOURCES test_link_dds.cpp
   LIBS telemill::link
-  LABELS link
+  LABELS link concurrency
   TIMEOUT 120)
 target_compile_definitions(test_link_dds PRIVATE TELEMILL_LINK_PEER="$<TARGET_FILE:telemill_link_peer>")
 add_dependencies(test_link_dds telemill_link_peer)

@@ -530,13 +530,19 @@ TEST(LinkFaults, ForeignParticipantPublishingGarbageMovesNothing) {
   ASSERT_GT(watch.matched.load(), 0) << "garbage writer never matched the setpoint reader";
   std::this_thread::sleep_for(200ms);
 
-  // 0. one valid sample first: the path works before any garbage
+  // 0. one valid sample first: the path works before any garbage. The writer
+  // matching the reader does not mean the reader has matched the writer yet
+  // (a loaded host, or ThreadSanitizer, widens that window), and a
+  // best-effort sample sent in it is lost: repeat it until it arrives; the
+  // link delivers its sequence once.
   auto ok0 = good_batch(1, 8, 0);
-  {
+  bool first_arrived = false;
+  for (int tries = 0; tries < 50 && !first_arrived; ++tries) {
     RawSample s0{encode_batch(ok0)};
     w->write(&s0);
+    first_arrived = inbox.wait(100ms, [&] { return inbox.setpoints.size() >= 1; });
   }
-  EXPECT_TRUE(inbox.wait(5s, [&] { return inbox.setpoints.size() >= 1; })) << "valid sample before garbage lost";
+  EXPECT_TRUE(first_arrived) << "valid sample before garbage lost";
 
   std::mt19937 rng(1234);
   const std::size_t exact = GuardedSetpointBatchType::encoded_length();

@@ -3,6 +3,8 @@
 set(OS_LIBS telemill_station_setup telemill::operator_station telemill::core)
 
 telemill_add_gtest(test_os_primitives SOURCES test_primitives.cpp LIBS ${OS_LIBS} LABELS operator_station)
+# Everything the station shares between threads (the tsan preset's too).
+telemill_add_gtest(test_os_threads SOURCES test_threads.cpp LIBS ${OS_LIBS} LABELS operator_station concurrency)
 telemill_add_gtest(test_os_replay SOURCES test_replay.cpp LIBS ${OS_LIBS} LABELS operator_station)
 telemill_add_gtest(test_os_closed_loop SOURCES test_closed_loop.cpp closed_loop_checks.cpp LIBS ${OS_LIBS}
   LABELS operator_station TIMEOUT 600)
@@ -21,4 +23,5 @@ target_compile_definitions(test_os_replay PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_
 target_compile_definitions(test_os_determinism PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 target_compile_definitions(test_os_faults PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 target_compile_definitions(test_os_alloc PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+target_compile_definitions(test_os_threads PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 target_compile_definitions(test_os_plot PRIVATE TELEMILL_OS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")

@@ -1,78 +1,15 @@
-// Building blocks: seqlock, SPSC ring, histogram, lock-step scheduler, hand
-// trajectory, configuration validation.
+// Building blocks: histogram, lock-step scheduler, hand trajectory,
+// configuration validation. The ones shared between threads are in
+// test_threads.cpp.
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <thread>
-
 #include "run_setup.hpp"
-#include "telemill/core/spsc_ring.hpp"
 #include "telemill/operator_station/histogram.hpp"
 #include "telemill/operator_station/lockstep.hpp"
-#include "telemill/operator_station/seqlock.hpp"
 
 namespace telemill {
 namespace {
-
-struct Payload {
-  std::uint64_t a{0}, b{0}, c{0}, d{0}, e{0};
-};
-
-// A reader never sees a torn payload while a writer keeps storing.
-TEST(Seqlock, ReaderNeverSeesTornWrites) {
-  Seqlock<Payload> s;
-  std::atomic<bool> stop{false};
-  std::thread w([&] {
-    for (std::uint64_t i = 1; !stop.load(); ++i) s.store(Payload{i, i, i, i, i});
-  });
-  std::uint64_t torn = 0, reads = 0, last = 0, backwards = 0;
-  for (int k = 0; k < 200000; ++k) {
-    Payload p;
-    if (!s.try_load(p, 1000)) continue;
-    ++reads;
-    if (p.a != p.b || p.b != p.c || p.c != p.d || p.d != p.e) ++torn;
-    if (p.a < last) ++backwards;
-    last = p.a;
-  }
-  stop = true;
-  w.join();
-  EXPECT_EQ(torn, 0u);
-  EXPECT_EQ(backwards, 0u);
-  EXPECT_GT(reads, 1000u);
-}
-
-TEST(SpscRing, DeliversEverythingInOrderAcrossThreads) {
-  SpscRing<std::uint64_t> r(1024);
-  EXPECT_EQ(r.capacity(), 1024u);
-  constexpr std::uint64_t kN = 500000;
-  std::thread prod([&] {
-    for (std::uint64_t i = 0; i < kN; ++i) {
-      while (!r.try_push(i)) std::this_thread::yield();
-    }
-  });
-  std::uint64_t expect = 0, bad = 0, v = 0;
-  while (expect < kN) {
-    if (r.try_pop(v)) {
-      if (v != expect) ++bad;
-      ++expect;
-    }
-  }
-  prod.join();
-  EXPECT_EQ(bad, 0u);
-}
-
-TEST(SpscRing, FullRingRefusesAndCapacityRoundsUp) {
-  SpscRing<int> r(5);
-  EXPECT_EQ(r.capacity(), 8u);
-  for (int i = 0; i < 8; ++i) EXPECT_TRUE(r.try_push(i));
-  EXPECT_FALSE(r.try_push(99));
-  int v = -1;
-  EXPECT_TRUE(r.try_pop(v));
-  EXPECT_EQ(v, 0);
-  EXPECT_TRUE(r.try_push(8));
-  EXPECT_THROW(SpscRing<int>(0), std::invalid_argument);
-}
 
 TEST(DurationHistogram, QuantilesWithinOneBin) {
   DurationHistogram h(1000, 100);                 // 1 µs bins to 100 µs
