@@ -221,13 +221,16 @@ TEST(StationThreads, RealTimeRunRecordsEveryIteration) {
   auto run = make_run(spec);
   run->run();
   const OperatorStationApp& app = *run->app;
-  ASSERT_NE(app.haptic_timing(), nullptr);
-  ASSERT_NE(app.analysis_timing(), nullptr);
-  EXPECT_GT(app.haptic_timing()->iterations, 0u);
-  EXPECT_GT(app.analysis_timing()->iterations, 0u);
-  EXPECT_EQ(run->app->recorder()->drops(), 0u);
-  EXPECT_EQ(run->app->recorder()->haptic_rows(), app.haptic_timing()->iterations);
-  EXPECT_EQ(run->app->recorder()->analysis_rows(), app.analysis_timing()->iterations);
+  auto iterations = [](const LoopTiming* t) -> std::uint64_t { return t == nullptr ? 0 : t->iterations; };
+  const std::uint64_t haptic_iterations = iterations(app.haptic_timing());
+  const std::uint64_t analysis_iterations = iterations(app.analysis_timing());
+  EXPECT_GT(haptic_iterations, 0u);
+  EXPECT_GT(analysis_iterations, 0u);
+  const Recorder* rec = run->app->recorder();
+  ASSERT_NE(rec, nullptr);
+  EXPECT_EQ(rec->drops(), 0u);
+  EXPECT_EQ(rec->haptic_rows(), haptic_iterations);
+  EXPECT_EQ(rec->analysis_rows(), analysis_iterations);
   EXPECT_GT(app.statuses_received(), 0u);
   EXPECT_FALSE(run->app->display_line().empty());
 }
