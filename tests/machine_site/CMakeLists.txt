@@ -6,6 +6,12 @@ telemill_add_gtest(test_machine_site
   LIBS ${MS_LIBS}
   LABELS machine_site)
 
+# The servo, transport and publisher threads in real time (the tsan preset's too).
+telemill_add_gtest(test_machine_site_threads
+  SOURCES test_threads.cpp
+  LIBS ${MS_LIBS}
+  LABELS machine_site concurrency)
+
 # Many random streams through the physics: the slow property tests.
 telemill_add_gtest(test_machine_site_property
   SOURCES test_property.cpp
