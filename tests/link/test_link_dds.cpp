@@ -497,6 +497,24 @@ telemill_idl::SetpointBatch good_batch(std::uint32_t machine, std::uint64_t sess
   return b;
 }
 
+// A writer matching the reader does not mean the reader has matched the
+// writer: a best-effort sample written in between is lost, and a loaded host
+// (or ThreadSanitizer) widens that window past any fixed wait. This writes
+// another machine's batch, which the reader refuses before its sequence
+// filter and delivers to no one, until the reader has counted one. Returns
+// the reader's count of such samples then (0: never, within the timeout).
+template <class WriteBatch>
+std::uint64_t wait_reader_matched(const MachineLink& link, WriteBatch write, std::chrono::seconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < until) {
+    write(good_batch(2, 1, 1));
+    std::this_thread::sleep_for(50ms);
+    const std::uint64_t n = link.stats().samples_wrong_machine;
+    if (n > 0) return n;
+  }
+  return 0;
+}
+
 }  // namespace
 
 TEST(LinkFaults, ForeignParticipantPublishingGarbageMovesNothing) {
@@ -528,21 +546,22 @@ TEST(LinkFaults, ForeignParticipantPublishingGarbageMovesNothing) {
   const auto until = std::chrono::steady_clock::now() + 20s;
   while (watch.matched == 0 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
   ASSERT_GT(watch.matched.load(), 0) << "garbage writer never matched the setpoint reader";
-  std::this_thread::sleep_for(200ms);
+  const std::uint64_t probes = wait_reader_matched(
+      link,
+      [&](telemill_idl::SetpointBatch b) {
+        RawSample s{encode_batch(b)};
+        w->write(&s);
+      },
+      20s);
+  ASSERT_GT(probes, 0u) << "the setpoint reader never matched the garbage writer";
 
-  // 0. one valid sample first: the path works before any garbage. The writer
-  // matching the reader does not mean the reader has matched the writer yet
-  // (a loaded host, or ThreadSanitizer, widens that window), and a
-  // best-effort sample sent in it is lost: repeat it until it arrives; the
-  // link delivers its sequence once.
+  // 0. one valid sample first: the path works before any garbage
   auto ok0 = good_batch(1, 8, 0);
-  bool first_arrived = false;
-  for (int tries = 0; tries < 50 && !first_arrived; ++tries) {
+  {
     RawSample s0{encode_batch(ok0)};
     w->write(&s0);
-    first_arrived = inbox.wait(100ms, [&] { return inbox.setpoints.size() >= 1; });
   }
-  EXPECT_TRUE(first_arrived) << "valid sample before garbage lost";
+  EXPECT_TRUE(inbox.wait(5s, [&] { return inbox.setpoints.size() >= 1; })) << "valid sample before garbage lost";
 
   std::mt19937 rng(1234);
   const std::size_t exact = GuardedSetpointBatchType::encoded_length();
@@ -607,7 +626,7 @@ TEST(LinkFaults, ForeignParticipantPublishingGarbageMovesNothing) {
   const LinkStats s = link.stats();
   EXPECT_GT(s.payloads_refused, 50u);
   EXPECT_GE(s.samples_invalid, 3u);
-  EXPECT_GE(s.samples_wrong_machine, 1u);
+  EXPECT_GE(s.samples_wrong_machine, probes + 1);
   std::printf("[ measured ] refused %llu payloads, %llu invalid samples, %llu of another machine\n",
               static_cast<unsigned long long>(s.payloads_refused), static_cast<unsigned long long>(s.samples_invalid),
               static_cast<unsigned long long>(s.samples_wrong_machine));
@@ -688,7 +707,10 @@ TEST(LinkFaults, ASampleFarAheadOfItsStreamIsRefusedAndTheStreamGoesOn) {
   MachineLink link(options(129), inbox, &log);
   StrangerWriter w(129);
   ASSERT_TRUE(w.wait_matched(20s)) << "writer never matched the setpoint reader";
-  std::this_thread::sleep_for(200ms);
+  ASSERT_GT(wait_reader_matched(
+                link, [&](telemill_idl::SetpointBatch b) { w.write(b); }, 20s),
+            0u)
+      << "the setpoint reader never matched the writer";
   for (std::uint64_t seq = 1; seq <= 2; ++seq) {
     w.write(good_batch(1, 8, seq));
     ASSERT_TRUE(inbox.wait(5s, [&] { return inbox.setpoints.size() >= seq; })) << "sample " << seq << " lost";
