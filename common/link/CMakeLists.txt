@@ -10,6 +10,7 @@ add_library(telemill_link
   src/dds_support.cpp
   src/station_link.cpp
   src/machine_link.cpp
+  src/fleet_station.cpp
   src/security.cpp
 )
 add_library(telemill::link ALIAS telemill_link)

@@ -260,30 +260,54 @@ TopicPtr DomainSession::make_topic(const char* topic_name, const char* type_name
 
 WriterPtr DomainSession::make_writer(dds::Topic* topic, const char* profile, dds::DataWriterListener* listener,
                                      const dds::StatusMask& mask) {
-  dds::DataWriterQos q;
-  if (publisher_->get_datawriter_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
-    fail(std::string("no data_writer profile '") + profile + "'");
-  }
-  dds::DataWriter* w = publisher_->create_datawriter(topic, q, listener, mask);
-  if (w == nullptr) {
-    fail(std::string("cannot create the writer of profile '") + profile + "' (inconsistent QoS?" +
-         permission_hint("publish", topic->get_name()) + ")");
-  }
-  return WriterPtr(w, WriterDeleter{publisher_.get()});
+  return make_writer(publisher_.get(), topic, profile, listener, mask);
 }
 
 ReaderPtr DomainSession::make_reader(dds::Topic* topic, const char* profile, dds::DataReaderListener* listener,
                                      const dds::StatusMask& mask) {
+  return make_reader(subscriber_.get(), topic, profile, listener, mask);
+}
+
+DomainSession::Partition DomainSession::add_partition(std::uint32_t machine_id) {
+  dds::PublisherQos pubq = dds::PUBLISHER_QOS_DEFAULT;
+  pubq.partition().push_back(partition_name(machine_id).c_str());
+  PublisherPtr pub(participant_->create_publisher(pubq), PublisherDeleter{participant_.get()});
+  if (!pub) fail("cannot create the publisher of partition " + partition_name(machine_id));
+  dds::SubscriberQos subq = dds::SUBSCRIBER_QOS_DEFAULT;
+  subq.partition().push_back(partition_name(machine_id).c_str());
+  SubscriberPtr sub(participant_->create_subscriber(subq), SubscriberDeleter{participant_.get()});
+  if (!sub) fail("cannot create the subscriber of partition " + partition_name(machine_id));
+  extra_publishers_.push_back(std::move(pub));
+  extra_subscribers_.push_back(std::move(sub));
+  return Partition{extra_publishers_.back().get(), extra_subscribers_.back().get()};
+}
+
+WriterPtr DomainSession::make_writer(dds::Publisher* publisher, dds::Topic* topic, const char* profile,
+                                     dds::DataWriterListener* listener, const dds::StatusMask& mask) {
+  dds::DataWriterQos q;
+  if (publisher->get_datawriter_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    fail(std::string("no data_writer profile '") + profile + "'");
+  }
+  dds::DataWriter* w = publisher->create_datawriter(topic, q, listener, mask);
+  if (w == nullptr) {
+    fail(std::string("cannot create the writer of profile '") + profile + "' (inconsistent QoS?" +
+         permission_hint("publish", topic->get_name()) + ")");
+  }
+  return WriterPtr(w, WriterDeleter{publisher});
+}
+
+ReaderPtr DomainSession::make_reader(dds::Subscriber* subscriber, dds::Topic* topic, const char* profile,
+                                     dds::DataReaderListener* listener, const dds::StatusMask& mask) {
   dds::DataReaderQos q;
-  if (subscriber_->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+  if (subscriber->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
     fail(std::string("no data_reader profile '") + profile + "'");
   }
-  dds::DataReader* r = subscriber_->create_datareader(topic, q, listener, mask);
+  dds::DataReader* r = subscriber->create_datareader(topic, q, listener, mask);
   if (r == nullptr) {
     fail(std::string("cannot create the reader of profile '") + profile + "' (inconsistent QoS?" +
          permission_hint("subscribe", topic->get_name()) + ")");
   }
-  return ReaderPtr(r, ReaderDeleter{subscriber_.get()});
+  return ReaderPtr(r, ReaderDeleter{subscriber});
 }
 
 std::chrono::nanoseconds DomainSession::reader_lease(const char* profile) const {

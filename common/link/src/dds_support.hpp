@@ -146,6 +146,19 @@ class DomainSession {
                         const dds::StatusMask& mask);
   ReaderPtr make_reader(dds::Topic* topic, const char* profile, dds::DataReaderListener* listener,
                         const dds::StatusMask& mask);
+  // An endpoint that serves several machines from one participant (the fleet
+  // station) puts each machine's writers and readers in that machine's
+  // partition, so a machine site matches, and receives, only what is its own.
+  // The session owns the pair; its entities must be deleted before the session.
+  struct Partition {
+    dds::Publisher* publisher{nullptr};
+    dds::Subscriber* subscriber{nullptr};
+  };
+  Partition add_partition(std::uint32_t machine_id);
+  WriterPtr make_writer(dds::Publisher* publisher, dds::Topic* topic, const char* profile,
+                        dds::DataWriterListener* listener, const dds::StatusMask& mask);
+  ReaderPtr make_reader(dds::Subscriber* subscriber, dds::Topic* topic, const char* profile,
+                        dds::DataReaderListener* listener, const dds::StatusMask& mask);
   // Liveliness lease of a reader profile (for validating the heartbeat period).
   std::chrono::nanoseconds reader_lease(const char* profile) const;
 
@@ -173,6 +186,8 @@ class DomainSession {
   ParticipantPtr participant_;
   PublisherPtr publisher_;
   SubscriberPtr subscriber_;
+  std::vector<PublisherPtr> extra_publishers_;
+  std::vector<SubscriberPtr> extra_subscribers_;
   std::vector<dds::TypeSupport> types_;
 };
 
