@@ -38,3 +38,15 @@ target_compile_definitions(test_link_security PRIVATE
   TELEMILL_MACHINE_SITE="$<TARGET_FILE:machine_site>"
   TELEMILL_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
 add_dependencies(test_link_security telemill_link_peer machine_site)
+
+# bench_fleet's functional facts on 4 sites and 2 stations (domains 74-76).
+if(TELEMILL_BENCH)
+  telemill_add_gtest(test_link_fleet
+    SOURCES test_link_fleet.cpp
+    LIBS nlohmann_json::nlohmann_json
+    LABELS link
+    TIMEOUT 180
+    SERIAL)
+  target_compile_definitions(test_link_fleet PRIVATE TELEMILL_BENCH_FLEET="$<TARGET_FILE:bench_fleet>")
+  add_dependencies(test_link_fleet bench_fleet)
+endif()
