@@ -105,6 +105,7 @@ RunResult run_mode(const FleetOptions& o, Discovery mode) {
   r.sites = o.sites;
   r.stations = o.stations;
   r.cores = static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN));
+  load_average(r.load_at_start);
   const std::string exe = self_exe();
   const std::string domain = std::to_string(o.domain);
   std::vector<std::string> env;

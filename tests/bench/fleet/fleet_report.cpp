@@ -83,8 +83,10 @@ void print_table(const RunResult& r) {
       "\nfleet on one domain: %d machine sites, %d stations (%d%s machines each), status 50 Hz, discovery %s, "
       "window %.1f s\n",
       r.sites, r.stations, per, r.sites % r.stations != 0 ? "+" : "", to_string(r.mode), r.window_s);
-  std::printf("host: %d cores, load average %.2f %.2f %.2f before the window, %.2f %.2f %.2f after\n", r.cores,
-              r.load_before[0], r.load_before[1], r.load_before[2], r.load_after[0], r.load_after[1], r.load_after[2]);
+  std::printf(
+      "host: %d cores; load average %.2f %.2f %.2f before the fleet started (the fleet's own threads count in the "
+      "next two), %.2f before the window, %.2f after\n",
+      r.cores, r.load_at_start[0], r.load_at_start[1], r.load_at_start[2], r.load_before[0], r.load_after[0]);
   std::printf("%-9s %4s %5s | %8s %8s %8s | %6s %6s | %6s %6s | %6s %6s | %4s\n", "role", "n", "conn", "disc p50",
               "p95 ms", "max ms", "cpu%50", "cpu%90", "RSS50", "RSSmax", "PSS50", "PSSmax", "thr");
   print_row("sites", r.site);
@@ -130,6 +132,7 @@ nlohmann::json to_json(const RunResult& r) {
       {"status_hz", 50},
       {"window_s", r.window_s},
       {"cores", r.cores},
+      {"load_at_start", {r.load_at_start[0], r.load_at_start[1], r.load_at_start[2]}},
       {"load_before", {r.load_before[0], r.load_before[1], r.load_before[2]}},
       {"load_after", {r.load_after[0], r.load_after[1], r.load_after[2]}},
       {"site", role_json(r.site)},

@@ -33,6 +33,7 @@ struct RunResult {
   int sites{0};
   int stations{0};
   double window_s{0.0};
+  double load_at_start[3]{0, 0, 0};  // before the first child: the host without the fleet
   double load_before[3]{0, 0, 0};
   double load_after[3]{0, 0, 0};
   int cores{0};
