@@ -93,6 +93,7 @@ ProcResult proc_result(const Member& m, const ProcSample& a, const ProcSample& b
   r.exited_early = !m.open || !a.ok || !b.ok;
   if (r.connected) r.discovery_ms = static_cast<double>(m.connected_ns - m.proc->spawn_ns()) * 1e-6;
   if (a.ok && b.ok && window_s > 0) r.cpu_pct = 100.0 * (b.cpu_s - a.cpu_s) / window_s;
+  r.cpu_start_s = a.cpu_s;
   r.rss_mib = b.rss_mib;
   r.pss_mib = b.pss_mib;
   r.threads = b.threads;

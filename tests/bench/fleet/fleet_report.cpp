@@ -61,6 +61,7 @@ nlohmann::json role_json(const std::vector<ProcResult>& v) {
       {"discovery_ms", j4(summarize(field(
                            v, [](const ProcResult& p) { return p.discovery_ms; }, true)))},
       {"cpu_pct_of_one_core", j4(summarize(field(v, [](const ProcResult& p) { return p.cpu_pct; })))},
+      {"cpu_s_before_window", j4(summarize(field(v, [](const ProcResult& p) { return p.cpu_start_s; })))},
       {"rss_mib", j4(summarize(field(v, [](const ProcResult& p) { return p.rss_mib; })))},
       {"pss_mib", j4(summarize(field(v, [](const ProcResult& p) { return p.pss_mib; })))},
       {"threads", j4(summarize(field(v, [](const ProcResult& p) { return static_cast<double>(p.threads); })))},
@@ -71,6 +72,14 @@ double total_cpu(const RunResult& r) {
   double t = 0.0;
   for (const auto* v : {&r.site, &r.station, &r.server}) {
     for (const auto& p : *v) t += p.cpu_pct;
+  }
+  return t;
+}
+
+double total_cpu_before_window(const RunResult& r) {
+  double t = 0.0;
+  for (const auto* v : {&r.site, &r.station, &r.server}) {
+    for (const auto& p : *v) t += p.cpu_start_s;
   }
   return t;
 }
@@ -108,7 +117,10 @@ void print_table(const RunResult& r) {
       "worst station %.1f%%;\n        slowest machine %.1f Hz; machines silent in the window %d; refused %llu\n",
       sent.p50, 100.0 * sh.p50, 100.0 * (share.empty() ? 0.0 : *std::min_element(share.begin(), share.end())),
       min_machine.empty() ? 0.0 : *std::min_element(min_machine.begin(), min_machine.end()), silent, refused);
-  std::printf("all participants together: %.1f%% of one core (the host has %d)\n", total_cpu(r), r.cores);
+  std::printf(
+      "all participants together: %.1f%% of one core in the window (the host has %d); %.1f CPU-s from their start "
+      "to the window (discovery and 2 s of settling)\n",
+      total_cpu(r), r.cores, total_cpu_before_window(r));
   for (const auto& p : r.problems) std::printf("PROBLEM: %s\n", p.c_str());
   std::fflush(stdout);
 }
@@ -141,6 +153,7 @@ nlohmann::json to_json(const RunResult& r) {
       {"machines_silent_in_window", silent},
       {"site_sent_hz", {{"p50", summarize(r.site_sent_hz).p50}}},
       {"total_cpu_pct_of_one_core", total_cpu(r)},
+      {"total_cpu_s_before_window", total_cpu_before_window(r)},
       {"interrupted", r.interrupted},
       {"problems", r.problems},
       {"ok", r.problems.empty() && !r.interrupted},

@@ -14,6 +14,7 @@ struct ProcResult {
   bool exited_early{false};
   double discovery_ms{0.0};  // spawn to CONNECTED, when connected
   double cpu_pct{0.0};       // of one core, over the steady window
+  double cpu_start_s{0.0};   // CPU time from its start to the window: discovery's cost
   double rss_mib{0.0};
   double pss_mib{-1.0};
   int threads{0};
