@@ -72,7 +72,8 @@ std::vector<std::uint32_t> checked_ids(const LinkOptions& o, const std::vector<s
 }  // namespace
 
 struct FleetStation::Impl {
-  // Declared listeners first, entities last: the entities die first.
+  // Declared listeners and the partition's publisher and subscriber first,
+  // entities last: the entities die first.
   struct Machine {
     Machine(std::uint32_t machine_id, const LinkOptions& o)
         : id(machine_id),
@@ -84,27 +85,38 @@ struct FleetStation::Impl {
     StatusTally tally;
     WriterWatch hb_watch;
     PeerMonitor monitor;
+    PublisherPtr publisher;
+    SubscriberPtr subscriber;
     WriterPtr hb_writer;
     ReaderPtr status_reader, ack_reader, hb_reader;
   };
 
   Impl(const LinkOptions& o, const std::vector<std::uint32_t>& ids)
-      : opts(with_first_id(o, checked_ids(o, ids))),
-        session(opts, o.participant_name.empty() ? "telemill-fleet-station" : o.participant_name) {
-    topics.create(session, opts, kStationHeartbeatTopic, kMachineHeartbeatTopic);
-    const auto lease = session.reader_lease("telemill_heartbeat_reader");
+      : session(o, o.participant_name.empty() ? "telemill-fleet-station" : o.participant_name, partitions(o, ids)) {
+    status_type = session.register_type<GuardedStatusType>();
+    ack_type = session.register_type<GuardedAckType>();
+    hb_type = session.register_type<GuardedHeartbeatType>();
+    status_topic = session.make_topic(kStatusTopic, status_type->getName());
+    ack_topic = session.make_topic(kAckTopic, ack_type->getName());
+    own_hb_topic = session.make_topic(kStationHeartbeatTopic, hb_type->getName());
+    peer_hb_topic = session.make_topic(kMachineHeartbeatTopic, hb_type->getName());
     for (const std::uint32_t id : ids) {
-      auto m = std::make_unique<Machine>(id, opts);
-      const DomainSession::Partition p = session.add_partition(id);
-      m->hb_writer = session.make_writer(p.publisher, topics.own_hb.get(), "telemill_heartbeat_writer", &m->hb_watch,
+      auto m = std::make_unique<Machine>(id, o);
+      m->publisher = session.make_publisher(partition_name(id));
+      m->subscriber = session.make_subscriber(partition_name(id));
+      const auto lease = session.reader_lease("telemill_heartbeat_reader", m->subscriber.get());
+      if (o.peer_lease > lease) {
+        session.fail("peer_lease must not exceed the heartbeat readers' liveliness lease, the hard bound");
+      }
+      m->hb_writer = session.make_writer(*m->publisher, own_hb_topic.get(), "telemill_heartbeat_writer", &m->hb_watch,
                                          WriterWatch::mask());
-      m->status_reader = session.make_reader(p.subscriber, topics.status.get(), "telemill_status_reader", &m->tally,
+      m->status_reader = session.make_reader(*m->subscriber, status_topic.get(), "telemill_status_reader", &m->tally,
                                              StatusTally::mask());
       // Matched so that the machine sees this station as MachineLink::wait_for_peer() expects; acks
       // answer commands, and this station sends none.
       m->ack_reader =
-          session.make_reader(p.subscriber, topics.ack.get(), "telemill_ack_reader", nullptr, dds::StatusMask::none());
-      m->hb_reader = session.make_reader(p.subscriber, topics.peer_hb.get(), "telemill_heartbeat_reader", &m->monitor,
+          session.make_reader(*m->subscriber, ack_topic.get(), "telemill_ack_reader", nullptr, dds::StatusMask::none());
+      m->hb_reader = session.make_reader(*m->subscriber, peer_hb_topic.get(), "telemill_heartbeat_reader", &m->monitor,
                                          PeerMonitor::mask());
       m->monitor.set_max_lease(lease);
       m->monitor.attach(m->hb_writer.get());
@@ -119,14 +131,17 @@ struct FleetStation::Impl {
     machines.clear();  // entities before the topics and the participant
   }
 
-  static LinkOptions with_first_id(LinkOptions o, const std::vector<std::uint32_t>& ids) {
-    o.machine_id = ids.front();
-    return o;
+  static std::vector<std::string> partitions(const LinkOptions& o, const std::vector<std::uint32_t>& ids) {
+    std::vector<std::string> names;
+    for (const std::uint32_t id : checked_ids(o, ids)) names.push_back(partition_name(id));
+    return names;
   }
 
-  LinkOptions opts;
   DomainSession session;
-  EndpointTopics topics;
+  GuardedStatusType* status_type{nullptr};
+  GuardedAckType* ack_type{nullptr};
+  GuardedHeartbeatType* hb_type{nullptr};
+  TopicPtr status_topic, ack_topic, own_hb_topic, peer_hb_topic;
   std::vector<std::unique_ptr<Machine>> machines;
 };
 
