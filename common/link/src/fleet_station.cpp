@@ -63,8 +63,8 @@ std::vector<std::uint32_t> checked_ids(const LinkOptions& o, const std::vector<s
   }
   if (o.secured()) {
     throw std::invalid_argument(
-        "fleet station: security settings given, but the fleet station runs unsecured only (the credential checks "
-        "cover one machine's partition)");
+        "fleet station: security settings given, but the fleet station runs unsecured only (a secured one has "
+        "not been tested)");
   }
   return ids;
 }

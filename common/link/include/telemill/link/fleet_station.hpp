@@ -12,7 +12,8 @@
 //   if (fleet.connected()) ...       // every machine alive, matched and heard from
 //
 // Counters are atomics written by DDS threads; reading them never blocks.
-// Unsecured only: the credential checks cover one machine's partition.
+// Unsecured only: a secured fleet station has not been tested, so security
+// settings are refused.
 
 #include <cstdint>
 #include <memory>
