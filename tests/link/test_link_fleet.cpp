@@ -33,8 +33,8 @@ BenchRun run(const std::string& args) {
 }
 
 nlohmann::json small_fleet(const char* mode, int domain) {
-  const BenchRun r = run(std::string("--sites 4 --stations 2 --duration 2s --discovery-timeout 40s --json --mode ") + mode +
-                    " --domain " + std::to_string(domain));
+  const BenchRun r = run(std::string("--sites 4 --stations 2 --duration 2s --discovery-timeout 40s --json --mode ") +
+                         mode + " --domain " + std::to_string(domain));
   EXPECT_EQ(r.exit_code, 0) << r.out;
   const auto start = r.out.find('[');
   if (start == std::string::npos) {
