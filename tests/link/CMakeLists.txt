@@ -77,3 +77,15 @@ target_compile_definitions(test_link_cyclone PRIVATE
   TELEMILL_CYCLONE_PEER="$<TARGET_FILE:telemill_cyclone_peer>"
   TELEMILL_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
 add_dependencies(test_link_cyclone telemill_link_peer machine_site telemill_cyclone_peer)
+
+# bench_fleet's functional facts on 4 sites and 2 stations (domains 74-76).
+if(TELEMILL_BENCH)
+  telemill_add_gtest(test_link_fleet
+    SOURCES test_link_fleet.cpp
+    LIBS nlohmann_json::nlohmann_json
+    LABELS link
+    TIMEOUT 180
+    SERIAL)
+  target_compile_definitions(test_link_fleet PRIVATE TELEMILL_BENCH_FLEET="$<TARGET_FILE:bench_fleet>")
+  add_dependencies(test_link_fleet bench_fleet)
+endif()

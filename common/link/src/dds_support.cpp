@@ -310,9 +310,33 @@ ReaderPtr DomainSession::make_reader(dds::Subscriber& subscriber, dds::Topic* to
   return ReaderPtr(r, ReaderDeleter{&subscriber});
 }
 
-std::chrono::nanoseconds DomainSession::reader_lease(const char* profile) const {
+PublisherPtr DomainSession::make_publisher(const std::string& partition) {
+  dds::PublisherQos pubq = dds::PUBLISHER_QOS_DEFAULT;
+  pubq.partition().push_back(partition.c_str());
+  PublisherPtr p(participant_->create_publisher(pubq), PublisherDeleter{participant_.get()});
+  if (!p) fail("cannot create the publisher in partition " + partition);
+  return p;
+}
+
+WriterPtr DomainSession::make_writer(dds::Publisher& publisher, dds::Topic* topic, const char* profile,
+                                     dds::DataWriterListener* listener, const dds::StatusMask& mask) {
+  dds::DataWriterQos q;
+  if (publisher.get_datawriter_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    fail(std::string("no data_writer profile '") + profile + "'");
+  }
+  dds::DataWriter* w = publisher.create_datawriter(topic, q, listener, mask);
+  if (w == nullptr) {
+    fail(std::string("cannot create the writer of profile '") + profile + "' (inconsistent QoS?" +
+         permission_hint("publish", topic->get_name()) + ")");
+  }
+  return WriterPtr(w, WriterDeleter{&publisher});
+}
+
+std::chrono::nanoseconds DomainSession::reader_lease(const char* profile, dds::Subscriber* subscriber) const {
+  dds::Subscriber* s = subscriber != nullptr ? subscriber : subscriber_.get();
+  if (s == nullptr) fail(std::string("no subscriber to read the profile '") + profile + "' from");
   dds::DataReaderQos q;
-  if (subscriber_->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+  if (s->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
     fail(std::string("no data_reader profile '") + profile + "'");
   }
   const auto& d = q.liveliness().lease_duration;

@@ -157,8 +157,15 @@ class DomainSession {
   SubscriberPtr make_subscriber(const std::string& partition);
   ReaderPtr make_reader(dds::Subscriber& subscriber, dds::Topic* topic, const char* profile,
                         dds::DataReaderListener* listener, const dds::StatusMask& mask);
-  // Liveliness lease of a reader profile (for validating the heartbeat period).
-  std::chrono::nanoseconds reader_lease(const char* profile) const;
+  // A publisher in one partition, and a writer in it: a spanning endpoint
+  // that writes to each machine (the fleet station's heartbeats) keeps one
+  // per machine, so a machine site matches, and receives, only its own.
+  PublisherPtr make_publisher(const std::string& partition);
+  WriterPtr make_writer(dds::Publisher& publisher, dds::Topic* topic, const char* profile,
+                        dds::DataWriterListener* listener, const dds::StatusMask& mask);
+  // Liveliness lease of a reader profile (for validating the heartbeat
+  // period), from the session's subscriber or, spanning, from `subscriber`.
+  std::chrono::nanoseconds reader_lease(const char* profile, dds::Subscriber* subscriber = nullptr) const;
 
   // Joins the impairment worker; call before any entity is deleted.
   void stop_impairment() noexcept;
