@@ -1,8 +1,10 @@
 // The cycle queries of the mesh stencil, and the analysis step on it, do
-// not allocate: the counting allocator (tests/support) watches them.
+// not allocate once the thread has made its first query, which allocates
+// the thread's caches: the counting allocator (tests/support) watches them.
 #include <gtest/gtest.h>
 
 #include <random>
+#include <thread>
 
 #include "alloc_counter.hpp"
 #include "draw.hpp"
@@ -31,6 +33,7 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     int contacts = 0;
+    (void)s->collides(vt.p_M);  // the thread's caches, if this is its first query
     const std::uint64_t before = telemill::test::thread_allocations();
     for (int k = 0; k < 600; ++k) {
       const Eigen::Vector3d r = telemill::testing::draw3(u, rng);
@@ -46,4 +49,27 @@ TEST(MeshAlloc, QueriesAndAnalysisStepDoNotAllocate) {
     EXPECT_EQ(telemill::test::thread_allocations() - before, 0u);
     EXPECT_GT(contacts, 50);
   }
+}
+
+// A thread's caches are made at its first query, in one allocation, and
+// only then: a thread that never asks a stencil anything holds none.
+TEST(MeshAlloc, AThreadsFirstQueryAllocatesItsCachesOnce) {
+  const auto part = tmm::testing::v_corner();
+  const tmm::MeshStencil s(part.bodies, ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, -100.0, "v corner");
+  std::uint64_t built = 0, first = 0, second = 0;
+  std::thread([&] {
+    const std::uint64_t start = telemill::test::thread_allocations();
+    const tmm::MeshStencil other(part.bodies, ToolShape{ToolKind::flat, 1.5, 0.0, 30.0}, -100.0, "v corner");
+    built = telemill::test::thread_allocations() - start;
+    const std::uint64_t before = telemill::test::thread_allocations();
+    (void)s.collides(MachinePoint(0.0, 0.0, 20.0));
+    first = telemill::test::thread_allocations() - before;
+    MachinePoint out;
+    (void)other.nearest_free(MachinePoint(0.0, 0.0, 20.0), MachinePoint(0.5, 0.0, -5.0), out);
+    (void)s.sweep_collides(MachinePoint(0.0, 0.0, 20.0), MachinePoint(0.5, 0.0, -5.0));
+    second = telemill::test::thread_allocations() - before - first;
+  }).join();
+  EXPECT_GT(built, 0u);  // the counter sees this thread's allocations
+  EXPECT_EQ(first, 1u);
+  EXPECT_EQ(second, 0u);
 }

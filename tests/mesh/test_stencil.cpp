@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "draw.hpp"
+#include "stencil_tuning.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
 #include "test_parts.hpp"
@@ -236,10 +237,10 @@ namespace {
 // The queries both tests below make: on four parts, for three tools, 150
 // starts a part (on the surface above a random point, bisected on
 // collides(), or the point itself) and four moves from each, of 1e-4 to
-// 3 mm. `each` gets the tool, a stencil with the options `a` and one with
+// 3 mm. `each` gets the tool, a stencil with the tuning `a` and one with
 // `b`, and the move.
 template <typename Each>
-void for_each_query(const tmm::MeshStencilOptions& a, const tmm::MeshStencilOptions& b, Each&& each) {
+void for_each_query(const tmm::StencilTuning& a, const tmm::StencilTuning& b, Each&& each) {
   std::vector<tmm::testing::TestPart> parts{tmm::testing::thin_wall(), tmm::testing::deep_pocket(),
                                             tmm::testing::v_corner()};
   parts.push_back({"relief", {tmm::testing::wavy_block(60, 20.0)}, {-8, -8, 3}, {8, 8, 12}});
@@ -248,8 +249,10 @@ void for_each_query(const tmm::MeshStencilOptions& a, const tmm::MeshStencilOpti
   std::normal_distribution<double> g(0.0, 1.0);
   for (const auto& part : parts) {
     for (const ToolShape tool : {ball(), flat(), ToolShape{ToolKind::bull_nose, 1.5, 0.5, 25.0}}) {
-      const tmm::MeshStencil with_a(part.bodies, tool, -100.0, part.name, a);
-      const tmm::MeshStencil with_b(part.bodies, tool, -100.0, part.name, b);
+      const auto tuned_a = tmm::make_tuned_stencil(part.bodies, tool, -100.0, part.name, a);
+      const tmm::MeshStencil& with_a = *tuned_a;
+      const auto tuned_b = tmm::make_tuned_stencil(part.bodies, tool, -100.0, part.name, b);
+      const tmm::MeshStencil& with_b = *tuned_b;
       for (int k = 0; k < 150; ++k) {
         const Eigen::Vector3d p = part.lo + telemill::testing::draw3(u01, rng).cwiseProduct(part.hi - part.lo);
         double lo = p.z() - 8.0, hi = p.z() + 8.0;
@@ -270,9 +273,9 @@ void for_each_query(const tmm::MeshStencilOptions& a, const tmm::MeshStencilOpti
   }
 }
 
-// The same queries with the options `on` (by default every one) and with
-// the options `off` give the same results, bit for bit, for every tool.
-void expect_same_answers(const tmm::MeshStencilOptions& off, const tmm::MeshStencilOptions& on = {}) {
+// The same queries with the tuning `on` (by default all of it) and with
+// the tuning `off` give the same results, bit for bit, for every tool.
+void expect_same_answers(const tmm::StencilTuning& off, const tmm::StencilTuning& on = {}) {
   int compared = 0, slid = 0;
   for_each_query(on, off,
                  [&](const std::string& name, const ToolShape&, const tmm::MeshStencil& with,
@@ -296,7 +299,7 @@ void expect_same_answers(const tmm::MeshStencilOptions& off, const tmm::MeshSten
 // The plane culls (node slabs, triangle planes, the search's contact
 // normals) change no answer. Only the cost differs.
 TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   off.plane_culls = false;
   expect_same_answers(off);
 }
@@ -307,7 +310,7 @@ TEST(MeshStencil, PlaneCullsChangeNoAnswer) {
 // first triangle in the index, and the search narrows by the farthest an
 // advancement can end short of its contact).
 TEST(MeshStencil, LocalSetsChangeNoAnswer) {
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   off.local_sets = false;
   expect_same_answers(off);
 }
@@ -317,7 +320,7 @@ TEST(MeshStencil, LocalSetsChangeNoAnswer) {
 // every run would give the same answer, and otherwise runs as it would
 // without one.
 TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   off.warm_directions = false;
   expect_same_answers(off);
 }
@@ -326,7 +329,7 @@ TEST(MeshStencil, WarmDirectionsChangeNoAnswer) {
 // takes only a triangle the tool meets by far more than GJK's error, which
 // its walk would reach and call met too.
 TEST(MeshStencil, RecentHitsChangeNoAnswer) {
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   off.recent_hits = false;
   expect_same_answers(off);
 }
@@ -336,7 +339,7 @@ TEST(MeshStencil, RecentHitsChangeNoAnswer) {
 // within the lift (and GJK's error) of the tool on the highest move tried,
 // and the triangles gathered for that one get the same tests as a walk's.
 TEST(MeshStencil, NearLiftsChangeNoAnswer) {
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   off.near_lifts = false;
   expect_same_answers(off);
 }
@@ -437,10 +440,10 @@ TEST(MeshStencil, ASweepJudgedFreeIsFreeAllAlongIt) {
 // comes that near, and the answers agree bit for bit. The tests of
 // cylinder_within itself are in test_convex.cpp.
 TEST(MeshStencil, ExactCylindersChangeNoAnswerOnTheseQueries) {
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   off.exact_cylinders = false;
   off.exact_distances = false;
-  tmm::MeshStencilOptions gjk_distances;
+  tmm::StencilTuning gjk_distances;
   gjk_distances.exact_distances = false;
   expect_same_answers(off, gjk_distances);
 }
@@ -453,7 +456,7 @@ TEST(MeshStencil, ExactCylindersChangeNoAnswerOnTheseQueries) {
 // that differ are on the whole no farther from the target, and for the
 // other tools nothing changes, bit for bit.
 TEST(MeshStencil, ExactDistancesKeepAFlatEndMillsAnswersFreeAndAsNear) {
-  tmm::MeshStencilOptions gjk;
+  tmm::StencilTuning gjk;
   gjk.exact_distances = false;
   int compared = 0, slid = 0, apart = 0;
   double nearer_mm = 0.0;  // over the answers apart: how much nearer the target the exact ones are

@@ -8,4 +8,4 @@ target_link_libraries(bench_mesh PRIVATE telemill::mesh fcl telemill::options)
 # all on, timed in alternating blocks in one process (the machine's speed
 # drifts more than most options change). Prints percentiles and ratios.
 add_executable(bench_mesh_options bench_mesh_options.cpp)
-target_link_libraries(bench_mesh_options PRIVATE telemill::mesh telemill::options)
+target_link_libraries(bench_mesh_options PRIVATE telemill_mesh_internals telemill::options)

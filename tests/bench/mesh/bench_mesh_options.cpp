@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "relief_workload.hpp"
+#include "stencil_tuning.hpp"
 #include "telemill/core/analysis.hpp"
 #include "telemill/core/profile.hpp"
 #include "telemill/mesh/mesh_stencil.hpp"
@@ -45,7 +46,7 @@ double percentile(std::vector<double> v, double p) {
   return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
-bool switch_off(const std::string& name, tmm::MeshStencilOptions& o) {
+bool switch_off(const std::string& name, tmm::StencilTuning& o) {
   if (name == "plane_culls") {
     o.plane_culls = false;
   } else if (name == "local_sets") {
@@ -90,7 +91,7 @@ int usage() {
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
   const std::string option = argv[1];
-  tmm::MeshStencilOptions off;
+  tmm::StencilTuning off;
   if (!switch_off(option, off)) {
     std::fprintf(stderr, "bench_mesh_options: '%s' is not an option that changes no answer\n", option.c_str());
     return usage();
@@ -131,7 +132,8 @@ int main(int argc, char** argv) {
   const auto mesh = bench::relief(cells, base);
   const ToolShape tool{tool_name == "ball" ? ToolKind::ball : ToolKind::flat, 1.5, 0.0, 30.0};
   const std::vector<tmm::TriangleMesh> bodies{mesh};
-  const auto without = std::make_shared<tmm::MeshStencil>(bodies, tool, base.z(), "relief", off);
+  const auto without =
+      std::shared_ptr<const tmm::MeshStencil>(tmm::make_tuned_stencil(bodies, tool, base.z(), "relief", off));
   const auto with = std::make_shared<tmm::MeshStencil>(bodies, tool, base.z(), "relief");
   const VirtualToolModel model_off(prof, without, ContactModel::sliding), model_on(prof, with, ContactModel::sliding);
   const std::vector<bench::FixedStep> steps = fixed_steps(*with, base, prof.max_speed_mm_s().x() * period_s);

@@ -21,8 +21,8 @@ struct Triangle {
 // A triangle's own plane as a slab of no thickness (up to rounding):
 // dmin <= n . p <= dmax over its vertices, n its unit normal. Kept beside
 // the triangles because every query tests it for every triangle that passes
-// its box, and computing it there each time (a cross product, a square root
-// and a division) cost a ball end mill's analysis step 3-10%. A degenerate
+// its box, and computing it there each time costs a cross product, a square
+// root and a division. A degenerate
 // triangle has n = 0 and dmin = dmax = 0, which no plane cull rejects.
 struct TrianglePlane {
   Eigen::Vector3d n{Eigen::Vector3d::Zero()};
