@@ -1,12 +1,13 @@
 // Percentile harness (not a test: it prints measurements and asserts
-// nothing) for the stencil options that change no answer, only the cost:
-// one option off against every option on, in one process.
+// nothing) for the parts of the stencil's tuning that change no answer,
+// only the cost (StencilTuning): one part off against all on, in one
+// process.
 //
 //   bench_mesh_options OPTION [--tool ball|flat] [--cells N] [--rounds R] [--rate-hz F]
 //
 // OPTION is one of plane_culls, local_sets, warm_directions, recent_hits,
 // near_lifts. The machines this runs on are shared, and their speed drifts
-// by half over minutes, more than most of these options change: two runs of
+// by half over minutes, more than most of these parts change: two runs of
 // bench_mesh, one per build, compare spells, not code. So both stencils are
 // built here, on the 1M-triangle relief of bench_mesh, and the same 1500
 // fixed contact steps (as bench_mesh draws them) are timed in alternating
