@@ -481,7 +481,7 @@ TEST(Liveness, AToolLeftInsideTheTouchMarginLeavesIt) {
 // braking guard checked from there: the tool stood still for 32 and 30
 // steps (states recorded from the survey below: the thin wall, seeds 1096
 // and 1344). The tests against its side are now decided in the plane
-// (cylinder_verdict in mesh_stencil.cpp), exactly, so the start lies inside
+// (cylinder_verdict in narrow_phase.hpp), exactly, so the start lies inside
 // the margin and is searched and judged with a looser start tool.
 TEST(Liveness, ABullNoseToolARoundingInsideTheTouchToolLeavesIt) {
   expect_leaves_the_margin(kThreeTools[2], RecordedInside{0,

@@ -117,7 +117,7 @@ INSTANTIATE_TEST_SUITE_P(Mesh, Parts, ::testing::Values(0, 1, 2));
 // 300-1600 steps, the start of a search overlapped by more than 1e-6 mm and
 // nearest_free answered `infeasible`. The cause was the accuracy of the
 // subset-search simplex solver on the near-flat swept hulls of a move
-// tangent to a face; the Voronoi-region solver (convex.hpp) is exact there.
+// tangent to a face; the Voronoi-region solver (convex/simplex.hpp) is exact there.
 TEST(PartsCorner, DeepPocketCornerHoldsWithoutCreep) {
   for (std::uint32_t seed = 1235u; seed < 1241u; ++seed) {
     for (const auto& tool : {ball(), flat(), bull()}) {

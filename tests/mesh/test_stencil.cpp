@@ -438,7 +438,7 @@ TEST(MeshStencil, ASweepJudgedFreeIsFreeAllAlongIt) {
 // error of its threshold (1e-9 mm, or some 1e-7 on a rim or a flat swept
 // hull), where the plane's answer is the exact one; none of these queries
 // comes that near, and the answers agree bit for bit. The tests of
-// cylinder_within itself are in test_convex.cpp.
+// cylinder_within itself are in test_cylinder.cpp.
 TEST(MeshStencil, ExactCylindersChangeNoAnswerOnTheseQueries) {
   tmm::StencilTuning off;
   off.exact_cylinders = false;
