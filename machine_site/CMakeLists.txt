@@ -14,6 +14,7 @@ add_library(telemill_machine_core
   core/src/catchup.cpp
   core/src/config.cpp
   core/src/drive.cpp
+  core/src/machine_commands.cpp
   core/src/machine_core.cpp
   core/src/playout.cpp
   core/src/slew.cpp

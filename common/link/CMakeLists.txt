@@ -8,6 +8,7 @@ add_library(telemill_link
   src/link_options.cpp
   src/link_quality.cpp
   src/dds_support.cpp
+  src/peer_monitor.cpp
   src/station_link.cpp
   src/machine_link.cpp
   src/fleet_station.cpp

@@ -220,7 +220,8 @@ void OperatorStationApp::run_for(double seconds) {
       [this](MonoTime d, std::int64_t late, std::int64_t period) { return haptic_->step(d, late, period); });
   PeriodicThread analysis(
       "analysis", *clock_, analysis_rate_hz_, ap,
-      [this](MonoTime d, std::int64_t, std::int64_t) { return analysis_->step(d); }, /*catch_up=*/true);
+      [this](MonoTime d, std::int64_t, std::int64_t) { return analysis_->step(d); }, /*catch_up=*/true,
+      [this] { stencil_->prepare_thread(); });
   if (recorder_) recorder_->start_writer();
   haptic.start();
   analysis.start();

@@ -31,13 +31,14 @@ std::string make_thread_realtime(int priority) {
 }
 
 PeriodicThread::PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body,
-                               bool catch_up)
+                               bool catch_up, std::function<void()> prepare)
     : name_(std::move(name)),
       clock_(clock),
       rate_hz_(rate_hz),
       rt_priority_(rt_priority),
       body_(std::move(body)),
-      catch_up_(catch_up) {
+      catch_up_(catch_up),
+      prepare_(std::move(prepare)) {
   if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
     throw std::invalid_argument("periodic thread '" + name_ + "': bad rate " + std::to_string(rate_hz));
   }
@@ -64,6 +65,7 @@ std::string PeriodicThread::rt_warning() const {
 void PeriodicThread::run() {
   if (rt_priority_ > 0) rt_warning_ = make_thread_realtime(rt_priority_);
   rt_done_.store(true, std::memory_order_release);
+  if (prepare_) prepare_();
   const double period_ns_f = 1e9 / rate_hz_;
   const auto period_ns = static_cast<std::int64_t>(std::llround(period_ns_f));
   const MonoTime start = clock_.now() + Nanos{period_ns};

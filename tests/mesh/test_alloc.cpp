@@ -73,3 +73,22 @@ TEST(MeshAlloc, AThreadsFirstQueryAllocatesItsCachesOnce) {
   EXPECT_EQ(first, 1u);
   EXPECT_EQ(second, 0u);
 }
+
+// A real-time loop readies its thread first: the queries then allocate nothing.
+TEST(MeshAlloc, PreparingAThreadTakesItsOneAllocation) {
+  const auto part = tmm::testing::v_corner();
+  const tmm::MeshStencil s(part.bodies, ToolShape{ToolKind::ball, 1.5, 0.0, 30.0}, -100.0, "v corner");
+  const telemill::Stencil& as_stencil = s;
+  std::uint64_t prepared = 0, queries = 0;
+  std::thread([&] {
+    const std::uint64_t before = telemill::test::thread_allocations();
+    as_stencil.prepare_thread();
+    prepared = telemill::test::thread_allocations() - before;
+    (void)s.collides(MachinePoint(0.0, 0.0, 20.0));
+    MachinePoint out;
+    (void)s.nearest_free(MachinePoint(0.0, 0.0, 20.0), MachinePoint(0.5, 0.0, -5.0), out);
+    queries = telemill::test::thread_allocations() - before - prepared;
+  }).join();
+  EXPECT_EQ(prepared, 1u);
+  EXPECT_EQ(queries, 0u);
+}

@@ -107,6 +107,10 @@ Status MeshStencil::nearest_free(const MachinePoint& from_M, const MachinePoint&
                                  MachinePoint& out_M) const noexcept {
   return impl_->nearest_free(from_M, target_M, out_M);
 }
+void MeshStencil::prepare_thread() const noexcept {
+  (void)thread_caches();
+}
+
 std::string MeshStencil::describe() const {
   return impl_->description();
 }

@@ -39,7 +39,10 @@ class PeriodicThread {
  public:
   using Body = std::function<std::int64_t(MonoTime deadline, std::int64_t wake_late_ns, std::int64_t period_ns)>;
 
-  PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body, bool catch_up = false);
+  // prepare runs once on the new thread before its first period (whatever
+  // must not happen inside the loop, e.g. a stencil's per-thread caches).
+  PeriodicThread(std::string name, Clock& clock, double rate_hz, int rt_priority, Body body, bool catch_up = false,
+                 std::function<void()> prepare = {});
   ~PeriodicThread();
   PeriodicThread(const PeriodicThread&) = delete;
   PeriodicThread& operator=(const PeriodicThread&) = delete;
@@ -60,6 +63,7 @@ class PeriodicThread {
   int rt_priority_;
   Body body_;
   bool catch_up_;
+  std::function<void()> prepare_;
   LoopTiming timing_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> rt_done_{false};

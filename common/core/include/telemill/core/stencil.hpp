@@ -41,6 +41,11 @@ class Stencil {
 
   // Human-readable description, for logs and summaries.
   virtual std::string describe() const = 0;
+
+  // Readies the per-thread state the queries keep (if any), so that no later
+  // query on the calling thread allocates: call it on each querying thread
+  // before its real-time loop starts.
+  virtual void prepare_thread() const noexcept {}
 };
 
 // A stencil with nothing in it (free space everywhere).

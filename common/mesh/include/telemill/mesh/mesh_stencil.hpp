@@ -64,6 +64,8 @@ class MeshStencil final : public Stencil {
   Status nearest_free(const MachinePoint& from_M, const MachinePoint& target_M,
                       MachinePoint& out_M) const noexcept override;
   std::string describe() const override;
+  // Allocates the calling thread's query caches now, not at its first query.
+  void prepare_thread() const noexcept override;
 
   // Exact distance between the tool at p_M and the nearest triangle, capped at
   // max_mm (0 when touching or overlapping a surface). Ignores the plane.
