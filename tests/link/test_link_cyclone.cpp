@@ -22,10 +22,13 @@
 #include <thread>
 #include <vector>
 
-#include "test_support.hpp"
+#include "secured_scenario.hpp"
 
 using namespace std::chrono_literals;
 using telemill::link::test::Child;
+using telemill::link::test::MachineAndStation;
+using telemill::link::test::pki;
+using telemill::link::test::read_all;
 namespace fs = std::filesystem;
 
 namespace {
@@ -33,18 +36,6 @@ namespace {
 fs::path scratch() {
   static const fs::path p = fs::temp_directory_path() / ("telemill-cyclone-" + std::to_string(::getpid()));
   return p;
-}
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-int pki(const std::string& args) {
-  const std::string cmd = std::string(TELEMILL_DEPLOY_DIR) + "/pki " + args + " > /dev/null 2>&1";
-  return std::system(cmd.c_str());
 }
 
 class CycloneAttack : public ::testing::Test {
@@ -76,40 +67,14 @@ Attempt attempt(const std::string& name, int domain_id, const std::vector<std::s
                 const std::vector<std::string>& creds_station) {
   Attempt r;
   const std::string domain = std::to_string(domain_id);
-  const fs::path summary = scratch() / (name + "_machine.json");
-  std::vector<std::string> margs{TELEMILL_MACHINE_SITE, "--link", "dds",       "--domain",      domain,
-                                 "--machine-id",        "1",      "--summary", summary.string()};
-  margs.insert(margs.end(), creds_machine.begin(), creds_machine.end());
-  Child machine(margs);
-  if (!machine.started()) return r;
-  // Its log is drained all along, so a full pipe can never stall it.
-  std::atomic<bool> drain{true};
-  std::thread drainer([&] {
-    while (drain.load()) (void)machine.wait_line("\x01never", 100ms);
-  });
-  struct Join {
-    std::atomic<bool>& flag;
-    std::thread& t;
-    ~Join() {
-      flag.store(false);
-      if (t.joinable()) t.join();
-    }
-  } join{drain, drainer};
-  std::vector<std::string> sargs{
-      TELEMILL_LINK_PEER, "--role", "station",  "--domain", domain,           "--count", "6000", "--rate", "1000",
-      "--session",        "1",      "--linger", "1",        "--peer-timeout", "60"};
-  sargs.insert(sargs.end(), creds_station.begin(), creds_station.end());
-  Child station(sargs);
-  if (station.wait_line("PEER_ALIVE 1", 60s).empty()) return r;
+  MachineAndStation pair(scratch() / (name + "_machine.json"), domain, creds_machine, creds_station);
+  if (!pair.streaming()) return r;
   Child cyclone(
       {TELEMILL_CYCLONE_PEER, "--domain", domain, "--machine-id", "1", "--live-session", "1", "--duration", "5"});
   const std::string report = cyclone.wait_line("{", 40s);
   r.attacker = nlohmann::json::parse(report, nullptr, /*allow_exceptions=*/false);
-  r.station = station.wait_line("STATION", 40s);
-  drain.store(false);
-  drainer.join();
-  machine.kill_now(SIGTERM);
-  r.machine = nlohmann::json::parse(read_all(summary), nullptr, /*allow_exceptions=*/false);
+  r.station = pair.finish();
+  r.machine = pair.machine_summary();
   std::printf("[ measured ] %s: %s\n[ measured ] %s\n", name.c_str(), report.c_str(), r.station.c_str());
   return r;
 }

@@ -25,14 +25,17 @@
 #include <thread>
 #include <vector>
 
+#include "secured_scenario.hpp"
 #include "telemill/link/link_options.hpp"
 #include "telemill/link/security.hpp"
 #include "telemill/link/station_link.hpp"
-#include "test_support.hpp"
 
 using namespace telemill::link;
 using namespace std::chrono_literals;
 using telemill::link::test::Child;
+using telemill::link::test::MachineAndStation;
+using telemill::link::test::pki;
+using telemill::link::test::read_all;
 namespace fs = std::filesystem;
 
 namespace {
@@ -40,18 +43,6 @@ namespace {
 fs::path scratch() {
   static const fs::path p = fs::temp_directory_path() / ("telemill-sec-" + std::to_string(::getpid()));
   return p;
-}
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-int pki(const std::string& args) {
-  const std::string cmd = std::string(TELEMILL_DEPLOY_DIR) + "/pki " + args + " > /dev/null 2>&1";
-  return std::system(cmd.c_str());
 }
 
 // One PKI per test process: the legitimate one and a rogue one whose
@@ -265,41 +256,15 @@ Scenario run_scenario(const std::string& name, int domain_id, const std::vector<
                       const std::vector<std::string>& station_creds, const Attack& a) {
   Scenario sc;
   const std::string domain = std::to_string(domain_id);
-  const fs::path summary = scratch() / (name + "_machine.json");
-  std::vector<std::string> margs{TELEMILL_MACHINE_SITE, "--link", "dds",       "--domain",      domain,
-                                 "--machine-id",        "1",      "--summary", summary.string()};
-  margs.insert(margs.end(), machine_creds.begin(), machine_creds.end());
-  Child machine(margs);
-  if (!machine.started()) return sc;
-  // Its log is drained all along, so a full pipe can never stall it.
-  std::atomic<bool> drain{true};
-  std::thread drainer([&] {
-    while (drain.load()) (void)machine.wait_line("\x01never", 100ms);
-  });
-  struct Join {
-    std::atomic<bool>& flag;
-    std::thread& t;
-    ~Join() {
-      flag.store(false);
-      if (t.joinable()) t.join();
-    }
-  } join{drain, drainer};
-  std::vector<std::string> sargs{
-      TELEMILL_LINK_PEER, "--role", "station",  "--domain", domain,           "--count", "6000", "--rate", "1000",
-      "--session",        "1",      "--linger", "1",        "--peer-timeout", "60"};
-  sargs.insert(sargs.end(), station_creds.begin(), station_creds.end());
-  Child station(sargs);
-  if (station.wait_line("PEER_ALIVE 1", 60s).empty()) return sc;
+  MachineAndStation pair(scratch() / (name + "_machine.json"), domain, machine_creds, station_creds);
+  if (!pair.streaming()) return sc;
   std::vector<std::string> args{TELEMILL_LINK_PEER, "--role", "attack",        "--domain", domain, "--machine-id", "1",
                                 "--duration",       "5",      "--attack-side", a.side};
   args.insert(args.end(), a.credentials.begin(), a.credentials.end());
   Child attacker(args);
   sc.report = attacker.wait_line("ATTACK", 40s);
-  sc.done = station.wait_line("STATION", 40s);
-  drain.store(false);
-  drainer.join();
-  machine.kill_now(SIGTERM);
-  sc.machine = nlohmann::json::parse(read_all(summary), nullptr, false);
+  sc.done = pair.finish();
+  sc.machine = pair.machine_summary();
   std::printf("[ measured ] %s: %s\n[ measured ] %s\n", name.c_str(), sc.report.c_str(), sc.done.c_str());
   return sc;
 }
